@@ -1,0 +1,30 @@
+# graspsim: two entry points, both usable on a fresh machine.
+#   make run   create .venv if missing, install graspsim, run the main job
+#   make test  create .venv if missing, install graspsim, run the test suite
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+.PHONY: run test install lint clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+$(STAMP): $(PY) pyproject.toml
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/graspsim objects build
+
+test: $(STAMP)
+	$(PY) -m pytest -q -n 2 --durations=15
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check graspsim tests experiments
+
+clean:
+	rm -rf $(VENV) .pytest_cache

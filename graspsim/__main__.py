@@ -1,0 +1,5 @@
+import sys
+
+from graspsim.cli import main
+
+sys.exit(main())

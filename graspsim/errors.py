@@ -1,0 +1,23 @@
+"""Errors that graspsim raises for bad input, each naming the problem and the fix."""
+
+
+class GraspsimError(Exception):
+    """Base class: a problem with the user's input or environment, with a message saying the fix.
+
+    The CLI prints the message (no traceback) and exits with status 2.
+    """
+
+
+class UnknownObjectError(GraspsimError, KeyError):
+    """An object name that is neither a built-in object nor a built user object."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class MeshError(GraspsimError, ValueError):
+    """A mesh that cannot be simulated: not watertight, degenerate, or in the wrong units."""
+
+
+class ConfigError(GraspsimError, ValueError):
+    """A malformed configuration: unknown key, bad value or wrong type."""
