@@ -1,0 +1,26 @@
+"""Where graspsim's data lives: the repository's models and objects, and the user's library."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+#: Root of the source tree (graspsim is installed editable from it, see the Makefile).
+REPO_ROOT = Path(__file__).resolve().parent.parent
+#: Robot models in the MuJoCo Menagerie layout (``models/barrett/``).
+MODELS_DIR = REPO_ROOT / "models"
+#: The nine built-in thesis objects, one folder each.
+OBJECTS_DIR = REPO_ROOT / "objects"
+#: Experiment configs and benchmarks.
+EXPERIMENTS_DIR = REPO_ROOT / "experiments"
+
+
+def user_objects_dir() -> Path:
+    """Folder where ``graspsim objects build PATH`` puts user objects.
+
+    ``$GRASPSIM_OBJECTS_DIR`` if set, else ``~/.local/share/graspsim/objects``.
+    """
+    env = os.environ.get("GRASPSIM_OBJECTS_DIR")
+    if env:
+        return Path(env).expanduser()
+    return Path.home() / ".local" / "share" / "graspsim" / "objects"

@@ -1,0 +1,41 @@
+"""Column names shared by the scoring, dataset and learning stages.
+
+One place for the names, so that a dataset written by ``graspsim generate`` can be read by
+``graspsim evaluate`` without a mapping. Units are given beside each name.
+"""
+
+from __future__ import annotations
+
+#: The thesis' eleven grasp metrics (Table 3.1), in its order.
+METRIC_NAMES: tuple[str, ...] = (
+    "equilateralness",          # 0..1, contact-triangle shape
+    "grasp_volume",             # cm^3, fingertip/palm prism (0..~669)
+    "finger_extension",         # 0..1, mean proximal flexion
+    "finger_spread",            # 0..1, spread / pi
+    "finger_limit",             # 0..1, distance of finger joints from their limits
+    "parallel_symmetry",        # 0..0.5, grasp-centre offset along the principal axis / extent
+    "perpendicular_symmetry",   # 0..0.5, offset across the principal axis / extent
+    "volume_enclosed",          # 0..1, fraction of object volume inside the hand's hull
+    "skewness",                 # degrees 0..180, approach axis vs principal axis
+    "epsilon",                  # dimensionless 0..1, Ferrari-Canny L1 (6-D)
+    "wrench_volume",            # dimensionless 0..2^6, 6-D GWS volume
+)
+
+#: GraspIt!-style energies, lower is better (see graspsim.scoring).
+ENERGY_NAMES: tuple[str, ...] = (
+    "contact",
+    "potential_quality",
+    "guided_potential_quality",
+    "autograsp_quality",
+)
+
+#: Dataset column of each energy.
+ENERGY_COLUMNS: tuple[str, ...] = tuple(f"energy_{name}" for name in ENERGY_NAMES)
+
+#: The surrogate label's column: GraspIt!'s planner energy, "Contacts AND Quality"
+#: (friction cones scaled by distance when they give force closure, else the contact energy),
+#: the one that fits the thesis' thresholds of 20, 30 and 40.
+SURROGATE_COLUMN = "energy_guided_potential_quality"
+
+#: The ground truth's column: fraction of valid shake trials that held, 0..1.
+TRUTH_COLUMN = "success_rate"
