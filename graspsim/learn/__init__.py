@@ -10,15 +10,93 @@ from graspsim.learn.classifiers import (
     LocalLogisticRegression,
     make_classifier,
 )
+from graspsim.learn.config import (
+    ExperimentConfig,
+    config_from_mapping,
+    load_config,
+)
+from graspsim.learn.dataset import (
+    DatasetError,
+    LabelledGrasps,
+    grasps_from_columns,
+    read_grasps,
+)
+from graspsim.learn.experiment import (
+    FittedSplit,
+    check_grasps,
+    fit_split,
+    run_experiment,
+    split_thirds,
+    surrogate_labels,
+    truth_labels,
+)
+from graspsim.learn.filtering import (
+    UNDEFINED_PRECISION_POLICIES,
+    PrecisionFilter,
+    accepted_leaves,
+    leaf_precision,
+)
 from graspsim.learn.kdtree import (
     KDTreePartition,
+)
+from graspsim.learn.metrics import (
+    confusion_counts,
+    rates,
+    tpr_at_fpr,
+)
+from graspsim.learn.results import (
+    ExperimentResult,
+)
+from graspsim.learn.synthetic import (
+    make_surrogate_grasps,
+    surrogate_trusted,
+)
+from graspsim.learn.tables import (
+    OutputDirError,
+    ThesisTable,
+    precision_recall_table,
+    predicted_points_table,
+    thesis_tables,
+    tpr_at_fpr_table,
+    write_report,
 )
 
 __all__ = [
     "CLASSIFIER_LABELS",
+    "UNDEFINED_PRECISION_POLICIES",
+    "DatasetError",
+    "ExperimentConfig",
+    "ExperimentResult",
+    "FittedSplit",
     "GlobalGPClassifier",
     "GlobalLogisticRegression",
     "KDTreePartition",
+    "LabelledGrasps",
     "LocalLogisticRegression",
+    "OutputDirError",
+    "PrecisionFilter",
+    "ThesisTable",
+    "accepted_leaves",
+    "check_grasps",
+    "config_from_mapping",
+    "confusion_counts",
+    "fit_split",
+    "grasps_from_columns",
+    "leaf_precision",
+    "load_config",
     "make_classifier",
+    "make_surrogate_grasps",
+    "precision_recall_table",
+    "predicted_points_table",
+    "rates",
+    "read_grasps",
+    "run_experiment",
+    "split_thirds",
+    "surrogate_labels",
+    "surrogate_trusted",
+    "thesis_tables",
+    "tpr_at_fpr",
+    "tpr_at_fpr_table",
+    "truth_labels",
+    "write_report",
 ]

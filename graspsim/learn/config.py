@@ -1,0 +1,223 @@
+"""Settings of the precision-filtering experiment, and reading them from a TOML file.
+
+A config file is TOML. Its settings live in an ``[evaluate]`` table, so that one file can also
+hold other commands' tables (which are ignored here); a file without an ``[evaluate]`` table is
+read as top-level keys. Every key is checked: an unknown key or a bad value raises
+:class:`graspsim.errors.ConfigError` naming the key. ``experiments/evaluate.toml`` holds the
+thesis' settings; in ``precision_cutoffs`` the string ``"none"`` stands for "no filtering".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from graspsim.errors import ConfigError
+from graspsim.learn.classifiers import CLASSIFIER_LABELS
+from graspsim.learn.filtering import UNDEFINED_PRECISION_POLICIES
+
+#: The thesis' table settings (Table 4.1 and A.1: binSize=30, energy=30).
+THESIS_BIN_SIZE = 30
+THESIS_ENERGY_THRESHOLD = 30.0
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """The experiment's grid and settings; defaults are the thesis' (section 3.3).
+
+    Attributes
+    ----------
+    n_splits : int
+        Random splits of the data into thirds (train, calibration, test).
+    seed : int
+        Seed of the splits; split ``i`` depends only on ``seed`` and ``i``.
+    bin_sizes : tuple of int
+        kd-tree ``max_points`` values.
+    energy_thresholds : tuple of float
+        Surrogate label: success when energy is below the threshold.
+    precision_cutoffs : tuple of (float or None)
+        Precision-filter cutoffs; None is the unfiltered classifier.
+    prediction_cutoff : float
+        Probability at or above which a point is predicted successful.
+    success_threshold : float
+        Ground truth: success when the success rate is at least this.
+    fpr_levels : tuple of float
+        False-positive rates at which the prediction-cutoff sweep reports the true-positive rate.
+    classifiers : tuple of str
+        Names in :data:`graspsim.learn.classifiers.CLASSIFIER_LABELS`.
+    undefined_precision : str
+        Policy for leaves without a positive calibration prediction: "abstain" or "accept".
+    lr_c : float
+        Inverse L2 regularisation strength of the global and local logistic regressions.
+    gp_restarts : int
+        Optimizer restarts of the GP's kernel hyperparameters.
+    n_jobs : int
+        joblib workers for the splits (-1: all cores).
+    table_bin_size, table_energy_threshold : int, float or None
+        Setting of the thesis-form tables; None picks the grid value closest to the thesis' 30.
+    drop_nonfinite : bool
+        Leave out rows with non-finite values instead of refusing the table.
+    """
+
+    n_splits: int = 100
+    seed: int = 0
+    bin_sizes: tuple[int, ...] = (10, 20, 30, 40)
+    energy_thresholds: tuple[float, ...] = (20.0, 30.0, 40.0)
+    precision_cutoffs: tuple[float | None, ...] = (None, 0.5, 0.6, 0.7, 0.8, 0.9)
+    prediction_cutoff: float = 0.5
+    success_threshold: float = 0.8
+    fpr_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
+    classifiers: tuple[str, ...] = tuple(CLASSIFIER_LABELS)
+    undefined_precision: str = "abstain"
+    lr_c: float = 1.0
+    gp_restarts: int = 0
+    n_jobs: int = 2
+    table_bin_size: int | None = None
+    table_energy_threshold: float | None = None
+    drop_nonfinite: bool = field(default=False)
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "n_splits", _integer("n_splits", self.n_splits, minimum=1))
+        put(self, "seed", _integer("seed", self.seed, minimum=0))
+        put(self, "bin_sizes", _unique("bin_sizes", [
+            _integer("bin_sizes", v, minimum=2) for v in _sequence("bin_sizes", self.bin_sizes)
+        ]))
+        put(self, "energy_thresholds", _unique("energy_thresholds", [
+            _number("energy_thresholds", v)
+            for v in _sequence("energy_thresholds", self.energy_thresholds)
+        ]))
+        put(self, "precision_cutoffs", _unique("precision_cutoffs", [
+            None if _is_none(v) else _number("precision_cutoffs", v, 0.0, 1.0)
+            for v in _sequence("precision_cutoffs", self.precision_cutoffs)
+        ]))
+        put(self, "prediction_cutoff", _number("prediction_cutoff", self.prediction_cutoff, 0, 1))
+        put(self, "success_threshold", _number("success_threshold", self.success_threshold))
+        put(self, "fpr_levels", _unique("fpr_levels", [
+            _number("fpr_levels", v, 0.0, 1.0) for v in _sequence("fpr_levels", self.fpr_levels)
+        ]))
+        names = _unique("classifiers", list(_sequence("classifiers", self.classifiers)))
+        for name in names:
+            if name not in CLASSIFIER_LABELS:
+                raise ConfigError(
+                    f"classifiers: unknown classifier {name!r}; "
+                    f"choose from {list(CLASSIFIER_LABELS)}"
+                )
+        put(self, "classifiers", names)
+        if self.undefined_precision not in UNDEFINED_PRECISION_POLICIES:
+            raise ConfigError(
+                f"undefined_precision: {self.undefined_precision!r} is not one of "
+                f"{list(UNDEFINED_PRECISION_POLICIES)}"
+            )
+        put(self, "lr_c", _number("lr_c", self.lr_c, minimum=0.0, strict=True))
+        put(self, "gp_restarts", _integer("gp_restarts", self.gp_restarts, minimum=0))
+        put(self, "n_jobs", _integer("n_jobs", self.n_jobs, minimum=-1))
+        if self.n_jobs == 0:
+            raise ConfigError("n_jobs: 0 workers is not possible; use a positive number or -1")
+        if not isinstance(self.drop_nonfinite, bool):
+            raise ConfigError(
+                f"drop_nonfinite: expected true or false, got {self.drop_nonfinite!r}"
+            )
+        put(self, "table_bin_size", _table_value(
+            "table_bin_size", self.table_bin_size, self.bin_sizes, THESIS_BIN_SIZE, integer=True
+        ))
+        put(self, "table_energy_threshold", _table_value(
+            "table_energy_threshold", self.table_energy_threshold, self.energy_thresholds,
+            THESIS_ENERGY_THRESHOLD, integer=False,
+        ))
+
+    def replace(self, **changes) -> ExperimentConfig:
+        """A copy with some settings changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-ready settings (None for "no filtering")."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+
+
+def config_from_mapping(settings: Mapping, *, where: str = "config") -> ExperimentConfig:
+    """An :class:`ExperimentConfig` from TOML-style keys; unknown keys are refused by name."""
+    known = {f.name for f in fields(ExperimentConfig)}
+    unknown = sorted(set(settings) - known)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key(s) {unknown}; known keys are {sorted(known)}"
+        )
+    return ExperimentConfig(**dict(settings))
+
+
+def load_config(path: str | Path) -> ExperimentConfig:
+    """Read a TOML config: its ``[evaluate]`` table, or its top-level keys if it has none."""
+    path = Path(path)
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+    if "evaluate" in document:
+        settings = document["evaluate"]
+        if not isinstance(settings, dict):
+            raise ConfigError(f"{path}: 'evaluate' must be a table ([evaluate])")
+        return config_from_mapping(settings, where=f"{path} [evaluate]")
+    return config_from_mapping(document, where=str(path))
+
+
+def _is_none(value) -> bool:
+    return value is None or (isinstance(value, str) and value.strip().lower() == "none")
+
+
+def _sequence(key: str, value):
+    if isinstance(value, str | bytes) or not hasattr(value, "__iter__"):
+        raise ConfigError(f"{key}: expected a list, got {value!r}")
+    values = tuple(value)
+    if not values:
+        raise ConfigError(f"{key}: the list is empty; give at least one value")
+    return values
+
+
+def _unique(key: str, values: list) -> tuple:
+    if len(set(values)) != len(values):
+        raise ConfigError(f"{key}: values repeat in {values}")
+    return tuple(values)
+
+
+def _integer(key: str, value, minimum: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"{key}: expected an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ConfigError(f"{key}: {value} is below the minimum {minimum}")
+    return int(value)
+
+
+def _number(key: str, value, minimum=None, maximum=None, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{key}: expected a number, got {value!r}")
+    value = float(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise ConfigError(f"{key}: expected a finite number, got {value!r}")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise ConfigError(f"{key}: {value} must be {'>' if strict else '>='} {minimum}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{key}: {value} must be <= {maximum}")
+    return value
+
+
+def _table_value(key: str, value, grid: tuple, thesis_value, integer: bool):
+    if value is None:
+        return min(grid, key=lambda v: (abs(v - thesis_value), v))
+    value = _integer(key, value) if integer else _number(key, value)
+    if value not in grid:
+        grid_key = "bin_sizes" if integer else "energy_thresholds"
+        raise ConfigError(f"{key}: {value} is not in {grid_key} {list(grid)}; add it there")
+    return value
+
+
+def _plain(value):
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,203 @@
+"""Labelled grasp tables for the learning stage: features, surrogate energy and ground truth.
+
+A table comes from the generator's Parquet dataset (a file or a directory of shards), from any
+CSV file, or from columns in memory. Column names default to :mod:`graspsim.schema`'s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pa_csv
+import pyarrow.dataset as pa_ds
+
+from graspsim.errors import GraspsimError
+from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
+
+
+class DatasetError(GraspsimError, ValueError):
+    """A table the learning stage cannot use: missing or non-numeric columns, non-finite values,
+    too few rows or a label with a single class."""
+
+
+@dataclass(frozen=True)
+class LabelledGrasps:
+    """Grasps with features, the surrogate energy and the ground-truth success rate.
+
+    Attributes
+    ----------
+    features : (n, d) float
+        Grasp metrics, one column per name in ``feature_names`` (units as in the schema).
+    energy : (n,) float
+        Surrogate energy, lower is better (GraspIt! energy units).
+    success_rate : (n,) float
+        Ground truth: fraction of shake trials that held, 0..1 (or a 0/1 label).
+    feature_names : tuple of d str
+    surrogate_column, truth_column : str
+        Where ``energy`` and ``success_rate`` came from.
+    source : str
+        Path or description of the table.
+    n_dropped : int
+        Rows left out because a value was not finite (only with ``drop_nonfinite``).
+    """
+
+    features: np.ndarray
+    energy: np.ndarray
+    success_rate: np.ndarray
+    feature_names: tuple[str, ...]
+    surrogate_column: str = SURROGATE_COLUMN
+    truth_column: str = TRUTH_COLUMN
+    source: str = "<memory>"
+    n_dropped: int = 0
+
+    @property
+    def n_rows(self) -> int:
+        return int(self.features.shape[0])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The table as named ``(n,)`` columns (to write it as CSV or Parquet)."""
+        out = {name: self.features[:, j] for j, name in enumerate(self.feature_names)}
+        out[self.surrogate_column] = self.energy
+        out[self.truth_column] = self.success_rate
+        return out
+
+    def to_arrow(self) -> pa.Table:
+        return pa.table(self.columns())
+
+
+def grasps_from_columns(
+    columns: Mapping[str, Sequence[float]] | pa.Table,
+    features: Sequence[str] | None = None,
+    surrogate: str = SURROGATE_COLUMN,
+    truth: str = TRUTH_COLUMN,
+    *,
+    source: str = "<memory>",
+    drop_nonfinite: bool = False,
+) -> LabelledGrasps:
+    """Pick and check the learning columns of a table.
+
+    Parameters
+    ----------
+    columns : mapping of name -> (n,) numbers, or a pyarrow Table
+    features : names of the d feature columns; None means ``schema.METRIC_NAMES``
+    surrogate, truth : names of the energy and success-rate columns
+    drop_nonfinite : leave out rows with a NaN, infinite or missing value (counted in
+        ``n_dropped``) instead of refusing the table
+    """
+    feature_names = tuple(METRIC_NAMES if features is None else features)
+    if not feature_names:
+        raise DatasetError("no feature columns given; name at least one with --features")
+    wanted = [*feature_names, surrogate, truth]
+    duplicated = sorted({name for name in wanted if wanted.count(name) > 1})
+    if duplicated:
+        raise DatasetError(
+            f"column(s) {duplicated} are named twice among the features, surrogate and truth; "
+            "each role needs its own column"
+        )
+    table = columns if isinstance(columns, pa.Table) else None
+    available = list(table.column_names if table is not None else columns.keys())
+    missing = [name for name in wanted if name not in available]
+    if missing:
+        raise DatasetError(
+            f"{source}: missing column(s) {missing}; the table has {available}. "
+            "Name the right ones with --features COL,COL,..., --surrogate COL and --truth COL"
+        )
+    arrays = {}
+    for name in wanted:
+        values = table.column(name) if table is not None else columns[name]
+        arrays[name] = _as_float(values, name, source)
+    n_rows = {len(a) for a in arrays.values()}
+    if len(n_rows) != 1:
+        raise DatasetError(f"{source}: columns have different lengths {sorted(n_rows)}")
+    stacked = np.column_stack([arrays[name] for name in wanted])
+    finite = np.isfinite(stacked).all(axis=1)
+    n_bad = int((~finite).sum())
+    if n_bad and not drop_nonfinite:
+        bad_columns = [
+            name for j, name in enumerate(wanted) if not np.isfinite(stacked[:, j]).all()
+        ]
+        raise DatasetError(
+            f"{source}: {n_bad} row(s) have NaN, infinite or missing values in {bad_columns}; "
+            "fix the data, or set drop_nonfinite = true in the [evaluate] config to leave them out"
+        )
+    stacked = stacked[finite]
+    d = len(feature_names)
+    return LabelledGrasps(
+        features=np.ascontiguousarray(stacked[:, :d]),
+        energy=stacked[:, d].copy(),
+        success_rate=stacked[:, d + 1].copy(),
+        feature_names=feature_names,
+        surrogate_column=surrogate,
+        truth_column=truth,
+        source=source,
+        n_dropped=n_bad,
+    )
+
+
+def _as_float(values, name: str, source: str) -> np.ndarray:
+    """A column as ``(n,) float``, nulls as NaN; non-numeric columns are refused by name."""
+    try:
+        if isinstance(values, pa.ChunkedArray | pa.Array):
+            return pc.cast(values, pa.float64()).to_numpy(zero_copy_only=False)
+        return np.asarray(values, dtype=np.float64).reshape(-1)
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError, TypeError, ValueError) as exc:
+        raise DatasetError(
+            f"{source}: column {name!r} is not numeric ({exc}); choose numeric columns"
+        ) from None
+
+
+def read_grasps(
+    path: str | Path,
+    features: Sequence[str] | None = None,
+    surrogate: str = SURROGATE_COLUMN,
+    truth: str = TRUTH_COLUMN,
+    *,
+    drop_nonfinite: bool = False,
+) -> LabelledGrasps:
+    """Read a labelled table: a Parquet file, a directory of Parquet shards, or a CSV file.
+
+    Only the named columns are read. See :func:`grasps_from_columns` for the arguments.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise DatasetError(
+            f"dataset {path} does not exist; give a Parquet file or folder, or a CSV"
+        )
+    wanted = [*(METRIC_NAMES if features is None else features), surrogate, truth]
+    if path.is_dir():
+        shards = sorted(p for p in path.rglob("*.parquet") if p.is_file())
+        if not shards:
+            raise DatasetError(f"dataset folder {path} holds no *.parquet file")
+        table = _read_parquet([str(p) for p in shards], wanted, path)
+    elif path.suffix.lower() == ".csv":
+        try:
+            table = pa_csv.read_csv(path)
+        except (pa.ArrowInvalid, OSError) as exc:
+            raise DatasetError(f"cannot read CSV {path}: {exc}") from None
+    elif path.suffix.lower() in (".parquet", ".pq"):
+        table = _read_parquet([str(path)], wanted, path)
+    else:
+        raise DatasetError(
+            f"dataset {path}: unknown format {path.suffix!r}; use .parquet, a folder of "
+            "Parquet shards, or .csv"
+        )
+    return grasps_from_columns(
+        table, features, surrogate, truth, source=str(path), drop_nonfinite=drop_nonfinite
+    )
+
+
+def _read_parquet(files: list[str], wanted: list[str], path: Path) -> pa.Table:
+    try:
+        dataset = pa_ds.dataset(files, format="parquet")
+        present = [name for name in wanted if name in dataset.schema.names]
+        if len(present) < len(set(wanted)):
+            # Let grasps_from_columns name the missing columns, with the full list.
+            return pa.table({name: pa.array([], pa.float64()) for name in dataset.schema.names})
+        return dataset.to_table(columns=present)
+    except (pa.ArrowInvalid, OSError) as exc:
+        raise DatasetError(f"cannot read Parquet dataset {path}: {exc}") from None
