@@ -145,6 +145,11 @@ def test_bad_config_names_the_key(settings, key):
 def test_table_setting_defaults_to_the_grid_value_nearest_the_thesis():
     config = ExperimentConfig(bin_sizes=(10, 20), energy_thresholds=(35.0, 50.0))
     assert (config.table_bin_size, config.table_energy_threshold) == (20, 35.0)
+    # replace() keeps a table setting the new grid still holds and re-picks one it lost.
+    assert ExperimentConfig().replace(bin_sizes=(10, 30)).table_bin_size == 30
+    assert ExperimentConfig().replace(bin_sizes=(40, 50)).table_bin_size == 40
+    with pytest.raises(ConfigError, match="table_bin_size"):
+        ExperimentConfig().replace(bin_sizes=(40,), table_bin_size=30)
 
 
 def test_malformed_toml(tmp_path):

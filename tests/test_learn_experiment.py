@@ -159,8 +159,7 @@ def test_bad_data_is_refused_with_the_fix(grasps):
     with pytest.raises(DatasetError, match="ground truth has a single class"):
         run_experiment(one_truth, CONFIG)
     with pytest.raises(DatasetError, match="energy threshold 1000 gives a single surrogate class"):
-        run_experiment(grasps, CONFIG.replace(energy_thresholds=(1000.0,),
-                                              table_energy_threshold=None))
+        run_experiment(grasps, CONFIG.replace(energy_thresholds=(1000.0,)))
 
 
 def test_a_training_third_with_one_surrogate_class_is_named():

@@ -65,7 +65,7 @@ class GlobalGPClassifier(ClassifierMixin, BaseEstimator):
         Passed to :class:`~sklearn.gaussian_process.GaussianProcessClassifier`; None keeps the
         kernel's hyperparameters fixed.
     n_restarts_optimizer : int
-    random_state : int, Generator-free seed or None
+    random_state : int or None
         Only used by optimizer restarts.
 
     Attributes

@@ -131,7 +131,19 @@ class ExperimentConfig:
         ))
 
     def replace(self, **changes) -> ExperimentConfig:
-        """A copy with some settings changed (validated again)."""
+        """A copy with some settings changed (validated again).
+
+        A table setting that the new grid no longer contains is picked again from the grid
+        (nearest the thesis' value) unless it is given in ``changes``.
+        """
+        for table_key, grid_key in (
+            ("table_bin_size", "bin_sizes"),
+            ("table_energy_threshold", "energy_thresholds"),
+        ):
+            if grid_key in changes and table_key not in changes:
+                grid = _sequence(grid_key, changes[grid_key])
+                if getattr(self, table_key) not in grid:
+                    changes[table_key] = None
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:

@@ -273,9 +273,7 @@ def fit_split(
     """Fit one classifier and kd-tree on the train third of split ``split``, as the experiment
     does (same rows, same models)."""
     config = ExperimentConfig() if config is None else config
-    check_grasps(
-        grasps, config.replace(energy_thresholds=(energy_threshold,), table_energy_threshold=None)
-    )
+    check_grasps(grasps, config.replace(energy_thresholds=(energy_threshold,)))
     rows = split_thirds(grasps.n_rows, split, config.seed)
     X_train = grasps.features[rows["train"]]
     y_train = surrogate_labels(grasps.energy[rows["train"]], energy_threshold)
