@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from graspsim.assets import hand_measure
 from graspsim.assets.hand import (
     ACTUATORS,
     BARRETT_XML,
@@ -113,6 +114,12 @@ def test_fingertips_match_graspit_kinematics_open_and_closed(hand, spread):
         hand.set_configuration(data, pose=np.eye(4), spread=spread, proximal=prox, distal=dist)
         np.testing.assert_allclose(hand.fingertips(data), graspit_fingertips(spread, prox, dist),
                                    atol=0.003)
+
+
+def test_fingertips_after_free_closing_match_graspit_closed_pose():
+    run = hand_measure.free_closing(duration=1.6)
+    closed = graspit_fingertips(0.0, np.full(3, 2.44), np.full(3, 0.84))
+    np.testing.assert_allclose(run["fingertips"], closed, atol=0.003)
 
 
 def test_numpy_kinematics_agrees_with_mujoco(hand):

@@ -43,7 +43,8 @@ def free_closing(duration: float = 1.6) -> dict:
     """Close all fingers from open with nothing in the way (spread 0, wrist still).
 
     Returns time (T,) s, proximal and distal (T, 3) rad, closing_time (s, first time every joint is
-    within 0.01 rad of its closed limit, None if never), and warnings.
+    within 0.01 rad of its closed limit, None if never), the final fingertips (3, 3) metres in the
+    palm frame (the wrist is at the origin), and warnings.
     """
     hand = BarrettHand.load()
     m, d = hand.model, mujoco.MjData(hand.model)
@@ -63,7 +64,7 @@ def free_closing(duration: float = 1.6) -> dict:
                 dist[k] > limits_d - 0.01):
             closing_time = float(d.time)
     return {"time": time, "proximal": prox, "distal": dist, "closing_time": closing_time,
-            "warnings": warnings_raised(d)}
+            "fingertips": hand.fingertips(d), "warnings": warnings_raised(d)}
 
 
 def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: float = 1.5) -> dict:
@@ -122,16 +123,16 @@ def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: fl
             "warnings": warnings_raised(d)}
 
 
-def shake_tracking(mass: float = 0.5, amplitude: float = 0.05, frequency: float = 2.0,
-                   cycles: int = 2) -> dict:
-    """Grasp a box, lift it 0.15 m, shake it +-amplitude along world x, y, z, and measure.
+def shake_trial(mass: float = 0.5, amplitude: float = 0.05, frequency: float = 2.0,
+                cycles: int = 2):
+    """The shake measurement's scene and open-loop commands, ready for mj_step or rollout.
 
     The box (0.08 x 0.08 x 0.10 m, ``mass`` kg, friction 0.5) stands on a table; the palm faces
-    down 1 cm above it. Phases: close 1.3 s, lift 1 s, then per axis: move to -amplitude (0.5 s),
-    ``cycles`` cycles of -amplitude cos(2 pi f t), return (0.5 s). Returns the largest palm
-    position error against the commanded trajectory during the shake cycles (mm, overall and per
-    axis), the box's drift relative to the palm over the shakes (mm), whether the box stayed in
-    hand, and the MuJoCo warnings.
+    down 1 cm above it. Phases: close 1.3 s, lift 0.15 m in 1 s, then per world axis: move to
+    -amplitude (0.5 s), ``cycles`` cycles of -amplitude cos(2 pi f t), return (0.5 s).
+
+    Returns (model, hand, ctrl (T, nu), poses (T, 4, 4) commanded palm poses, windows: the
+    (start, stop) step indices of the three shakes).
     """
     spec = _hand_spec()
     world = spec.worldbody
@@ -141,12 +142,11 @@ def shake_tracking(mass: float = 0.5, amplitude: float = 0.05, frequency: float 
     box.add_freejoint()
     box.add_geom(name="box", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.04, 0.04, 0.05], mass=mass,
                  friction=[0.5, 0.005, 0.0001])
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    hand = BarrettHand(m)
+    model = spec.compile()
+    hand = BarrettHand(model)
     grasp = pose_matrix([0.0, 0.0, 0.11], PALM_DOWN)
     hand.set_mount(grasp)
-    dt = m.opt.timestep
+    dt = model.opt.timestep
 
     def steps(seconds):
         return int(round(seconds / dt))
@@ -169,22 +169,37 @@ def shake_tracking(mass: float = 0.5, amplitude: float = 0.05, frequency: float 
     offsets = np.concatenate(offsets)
     poses = np.repeat(grasp[None], len(offsets), axis=0)
     poses[:, :3, 3] += offsets
-    wrist = hand.wrist_ctrl_trajectory(poses, dt)
+    ctrl = np.zeros((len(poses), model.nu))
+    ctrl[:, hand.wrist_ctrl_ids] = hand.wrist_ctrl_trajectory(poses, dt)
+    ctrl[:, hand.finger_ctrl_ids] = FINGER_CLOSE
+    ctrl[:, hand.spread_ctrl_id] = 0.0
+    return model, hand, ctrl, poses, windows
 
-    hand.set_configuration(d, pose=grasp, spread=0.0, proximal=np.zeros(3), distal=np.zeros(3))
-    box_id = m.body("box").id
+
+def shake_tracking(mass: float = 0.5, amplitude: float = 0.05, frequency: float = 2.0,
+                   cycles: int = 2) -> dict:
+    """Grasp a box, lift it, shake it along world x, y, z (:func:`shake_trial`) and measure.
+
+    Returns the largest palm position error against the commanded trajectory during the shake
+    cycles (mm, overall and per axis), the box's drift relative to the palm from the first shake
+    to the end of the last (mm), whether the box stayed in hand, and the MuJoCo warnings.
+    """
+    model, hand, ctrl, poses, windows = shake_trial(mass, amplitude, frequency, cycles)
+    data = mujoco.MjData(model)
+    hand.set_configuration(data, pose=poses[0], spread=0.0, proximal=np.zeros(3),
+                           distal=np.zeros(3))
+    box_id = model.body("box").id
     error = np.empty(len(poses))
     relative = np.empty((len(poses), 3))
     for k in range(len(poses)):
-        d.ctrl[hand.wrist_ctrl_ids] = wrist[k]
-        d.ctrl[hand.finger_ctrl_ids] = FINGER_CLOSE
-        mujoco.mj_step(m, d)
-        error[k] = np.linalg.norm(d.xpos[hand.palm_id] - poses[k, :3, 3])
-        rot = d.xmat[hand.palm_id].reshape(3, 3)
-        relative[k] = rot.T @ (d.xpos[box_id] - d.xpos[hand.palm_id])
+        data.ctrl[:] = ctrl[k]
+        mujoco.mj_step(model, data)
+        error[k] = np.linalg.norm(data.xpos[hand.palm_id] - poses[k, :3, 3])
+        rot = data.xmat[hand.palm_id].reshape(3, 3)
+        relative[k] = rot.T @ (data.xpos[box_id] - data.xpos[hand.palm_id])
     per_axis = [float(error[a:b].max() * 1000.0) for a, b in windows]
     drift = np.linalg.norm(relative[windows[-1][1]] - relative[windows[0][0]]) * 1000.0
     return {"max_error_mm": max(per_axis), "max_error_mm_per_axis": per_axis,
             "object_drift_mm": float(drift),
-            "object_held": bool(d.xpos[box_id][2] > 0.15),
-            "warnings": warnings_raised(d)}
+            "object_held": bool(data.xpos[box_id][2] > 0.15),
+            "warnings": warnings_raised(data)}

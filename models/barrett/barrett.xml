@@ -28,6 +28,8 @@
   <default>
     <default class="barrett">
       <geom type="box"/>
+      <!-- Tendons are bookkeeping (closure, coupling, spread): hidden from the default view. -->
+      <tendon group="4"/>
       <default class="visual">
         <geom group="2" contype="0" conaffinity="0" density="0" rgba="0.15 0.15 0.15 1"/>
         <default class="visual_palm">
@@ -178,36 +180,36 @@
 
   <tendon>
     <!-- log 7: spread = mean of the two knuckle angles (kept equal by the equality below). -->
-    <fixed name="spread">
+    <fixed class="barrett" name="spread">
       <joint joint="f1_spread" coef="0.5"/>
       <joint joint="f2_spread" coef="0.5"/>
     </fixed>
     <!-- log 8: one motor per finger: closure = 0.75 (proximal + distal), which equals the proximal
          angle while the distal follows at 1/3; 2.46 = 0.75 (2.44 + 0.84) is fully closed. -->
-    <fixed name="f1_close">
+    <fixed class="barrett" name="f1_close">
       <joint joint="f1_prox" coef="0.9"/>
       <joint joint="f1_dist" coef="0.3"/>
     </fixed>
-    <fixed name="f2_close">
+    <fixed class="barrett" name="f2_close">
       <joint joint="f2_prox" coef="0.9"/>
       <joint joint="f2_dist" coef="0.3"/>
     </fixed>
-    <fixed name="f3_close">
+    <fixed class="barrett" name="f3_close">
       <joint joint="f3_prox" coef="0.9"/>
       <joint joint="f3_dist" coef="0.3"/>
     </fixed>
     <!-- log 8: one-sided coupling (the TorqueSwitch): distal >= proximal / 3. The distal may flex
          further once the proximal is stopped (breakaway), never less; a stopped distal stops the
          proximal too, as in GraspIt!'s autoGrasp. -->
-    <fixed name="f1_coupling" range="0 0.84" solreflimit="0.004 1">
+    <fixed class="barrett" name="f1_coupling" range="0 0.84" solreflimit="0.004 1">
       <joint joint="f1_dist" coef="1"/>
       <joint joint="f1_prox" coef="-0.33333333"/>
     </fixed>
-    <fixed name="f2_coupling" range="0 0.84" solreflimit="0.004 1">
+    <fixed class="barrett" name="f2_coupling" range="0 0.84" solreflimit="0.004 1">
       <joint joint="f2_dist" coef="1"/>
       <joint joint="f2_prox" coef="-0.33333333"/>
     </fixed>
-    <fixed name="f3_coupling" range="0 0.84" solreflimit="0.004 1">
+    <fixed class="barrett" name="f3_coupling" range="0 0.84" solreflimit="0.004 1">
       <joint joint="f3_dist" coef="1"/>
       <joint joint="f3_prox" coef="-0.33333333"/>
     </fixed>
