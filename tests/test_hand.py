@@ -240,6 +240,13 @@ def test_hand_attaches_with_dm_control_and_holds_a_commanded_pose():
         mujoco.mj_step(model, data)
     np.testing.assert_allclose(data.xpos[hand.palm_id], target[:3, 3], atol=2e-4)
     assert warnings_raised(data) == {}
+    # Virtual contacts and the numpy kinematics work under the prefix too.
+    c = hand.configuration(data)
+    vc = hand.virtual_contacts(data)
+    ours = hand.kinematics().virtual_contacts(c.pose, c.spread, c.proximal, c.distal)
+    np.testing.assert_allclose(ours.positions[0], vc.positions, atol=1e-9)
+    np.testing.assert_allclose(ours.mu, vc.mu)
+    assert sorted(set(vc.mu)) == [0.2, 1.0]
     with pytest.raises(Exception, match="prefix"):
         BarrettHand(model)
 
