@@ -101,24 +101,24 @@ def friction_cone(
     """Edge forces of each contact's linearised Coulomb friction cone.
 
     ``f_k = n + mu * (cos(2 pi k / n_edges) t1 + sin(2 pi k / n_edges) t2)``: unit normal force,
-    not renormalised (GraspIt!'s convention), so ``|f_k| = sqrt(1 + mu^2)``.
+    not renormalised (GraspIt!'s convention), so ``|f_k| = sqrt(1 + mu^2)``. Broadcasts over
+    leading axes (for example (n, k, 3) normals of n hand states).
 
-    normals : (k, 3) float, push directions (normalised here).
-    mu : float or (k,) float, dimensionless Coulomb friction coefficients, >= 0.
+    normals : (..., 3) float, push directions (normalised here).
+    mu : float or (...) float, dimensionless Coulomb friction coefficients, >= 0.
     n_edges : int, edges per cone.
-    Returns (k, n_edges, 3) float, dimensionless (per unit normal force).
+    Returns (..., n_edges, 3) float, dimensionless (per unit normal force).
     """
-    n = _unit(np.asarray(normals, dtype=float).reshape(-1, 3), "contact normals")
-    mu = np.broadcast_to(np.asarray(mu, dtype=float), (n.shape[0],))
+    n = _unit(np.asarray(normals, dtype=float), "contact normals")
+    mu = np.broadcast_to(np.asarray(mu, dtype=float), n.shape[:-1])
     if np.any(mu < 0) or not np.all(np.isfinite(mu)):
         raise ValueError("friction coefficients must be finite and >= 0")
     t1, t2 = tangent_basis(n)
     angles = 2.0 * np.pi * np.arange(n_edges) / n_edges
     tangential = (
-        np.cos(angles)[None, :, None] * t1[:, None, :]
-        + np.sin(angles)[None, :, None] * t2[:, None, :]
+        np.cos(angles)[:, None] * t1[..., None, :] + np.sin(angles)[:, None] * t2[..., None, :]
     )
-    return n[:, None, :] + mu[:, None, None] * tangential
+    return n[..., None, :] + mu[..., None, None] * tangential
 
 
 def max_radius(vertices: np.ndarray, center_of_mass: np.ndarray) -> float:
@@ -155,7 +155,7 @@ def contact_wrenches(
         ``scaleWrenches``, used by the potential-quality energy); ``None`` = 1.
     Returns (k, n_edges, 6) or (k, n_edges, 3) float, dimensionless.
     """
-    forces = friction_cone(normals, mu, n_edges)
+    forces = friction_cone(np.asarray(normals, dtype=float).reshape(-1, 3), mu, n_edges)
     if force_only:
         wrenches = forces
     else:
