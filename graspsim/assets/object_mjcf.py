@@ -14,8 +14,10 @@ import numpy as np
 #: Contact parameters of the object's collision geoms. priority 1: the object's friction, condim
 #: and solver parameters decide its contacts with the hand and the table (see catalog.py).
 #: condim 4 adds torsional friction, which stops a pinched object from spinning about the
-#: pinch axis; torsional and rolling coefficients are MuJoCo's defaults.
-COLLISION_DEFAULTS = 'condim="4" priority="1"'
+#: pinch axis; torsional and rolling coefficients are MuJoCo's defaults. solref/solimp are the
+#: Barrett pads' (models/barrett/README.md): a stiff, hard contact (4 ms time constant, the
+#: stiffest a 2 ms step allows), so that the pads' parameters still hold when the object's win.
+COLLISION_DEFAULTS = 'condim="4" priority="1" solref="0.004 1" solimp="0.95 0.99 0.001"'
 
 
 def _f(values) -> str:

@@ -10,6 +10,7 @@ One folder per object, in the MuJoCo Menagerie manner::
       model.xml             the body for composing scenes (no joint; see object_mjcf.py)
       scene.xml             the object resting on a floor, for the viewer
       README.md             the derivation log
+      grasps.json           reference grasps, chosen by people (kept across rebuilds)
 
 The nine thesis objects live in the repository's ``objects/``; user meshes built with
 ``graspsim objects build PATH --mass KG`` go to :func:`graspsim.paths.user_objects_dir`.
@@ -50,6 +51,8 @@ FORMAT_VERSION = 1
 MAX_EXTENT_M = 2.0
 #: Smallest volume (m^3) accepted: 1 cm^3.
 MIN_VOLUME_M3 = 1e-6
+#: Files of an object folder written by people, not by the build, kept across rebuilds.
+PRESERVED_FILES = ("grasps.json",)
 VERTEX_DECIMALS = 7  # vertices rounded to 0.1 micron, so the mesh (and its hash) is reproducible
 
 
@@ -297,6 +300,9 @@ def build(name: str, root: Path | None = None, mesh: trimesh.Trimesh | None = No
     try:
         tmp.mkdir()
         _write_folder(tmp, name, mesh, spec, parts, dkey, coacd_seconds, key, builtin)
+        for keep in PRESERVED_FILES:  # hand-written files live beside the generated ones
+            if (folder / keep).is_file():
+                shutil.copy2(folder / keep, tmp / keep)
         old = root / f".{name}.old-{os.getpid()}"
         if folder.exists():
             folder.rename(old)

@@ -26,7 +26,8 @@ COMMAND_MODULES = (
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="graspsim",
-        description="Grasp labels from simulated grasp-and-shake trials and GraspIt!-style energies.",
+        description="Grasp labels from simulated grasp-and-shake trials and GraspIt!-style "
+        "energies.",
     )
     parser.add_argument("--version", action="version", version=f"graspsim {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")

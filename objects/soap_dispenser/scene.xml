@@ -12,7 +12,7 @@
     </default>
     <default class="soap_dispenser_collision">
       <geom type="mesh" group="3" mass="0" friction="0.8 0.005 0.0001"
-            condim="4" priority="1" rgba="0.5 0.5 0.5 0.3"/>
+            condim="4" priority="1" solref="0.004 1" solimp="0.95 0.99 0.001" rgba="0.5 0.5 0.5 0.3"/>
     </default>
   </default>
   <asset>

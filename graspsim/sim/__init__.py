@@ -1,0 +1,34 @@
+"""MuJoCo in motion: grasps, the shake scene, open-loop trials and their outcomes."""
+
+from graspsim.sim.closed import ClosedGrasp
+from graspsim.sim.config import ShakeConfig
+from graspsim.sim.grasp import (
+    Grasp,
+    GraspError,
+    check_grasp,
+    load_grasp,
+    reference_grasp,
+    reference_grasps,
+)
+from graspsim.sim.outcome import TrialOutcome
+from graspsim.sim.rollout import ShakeResult, TrialRunner, close_grasp, shake
+from graspsim.sim.scene import SceneSettings, ShakeScene, shake_scene
+
+__all__ = [
+    "ClosedGrasp",
+    "Grasp",
+    "GraspError",
+    "SceneSettings",
+    "ShakeConfig",
+    "ShakeResult",
+    "ShakeScene",
+    "TrialOutcome",
+    "TrialRunner",
+    "check_grasp",
+    "close_grasp",
+    "load_grasp",
+    "reference_grasp",
+    "reference_grasps",
+    "shake",
+    "shake_scene",
+]

@@ -1,0 +1,99 @@
+"""The closed grasp: the state after the fingers have closed on the object and settled.
+
+It is the one value that flows from the simulator into scoring: the hand's configuration, the
+object's pose, and the real contacts between them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from graspsim.sim.grasp import Grasp
+
+
+@dataclasses.dataclass(frozen=True)
+class ClosedGrasp:
+    """Hand and object after closing (world frame = table frame, metres, radians).
+
+    palm_pose, object_pose : (4, 4); spread : rad; proximal, distal : (3,) rad (F1, F2, F3);
+    fingertips : (3, 3) world positions of the F1, F2, F3 tips;
+    contact_points : (k, 3) world; contact_normals : (k, 3) unit, from the hand into the object
+    (the direction the hand pushes); contact_forces : (k,) normal force, N; contact_links :
+    (k,) the hand body of each contact ("palm", "f1_distal", ...).
+    """
+
+    grasp: Grasp
+    palm_pose: np.ndarray
+    object_pose: np.ndarray
+    spread: float
+    proximal: np.ndarray
+    distal: np.ndarray
+    fingertips: np.ndarray
+    contact_points: np.ndarray
+    contact_normals: np.ndarray
+    contact_forces: np.ndarray
+    contact_links: tuple[str, ...]
+
+    @property
+    def object(self) -> str:
+        return self.grasp.object
+
+    def to_object_frame(self, points: np.ndarray) -> np.ndarray:
+        """(n, 3) world points -> the object's frame."""
+        inv = np.linalg.inv(self.object_pose)
+        return np.asarray(points) @ inv[:3, :3].T + inv[:3, 3]
+
+    def to_dict(self) -> dict:
+        return {
+            "grasp": self.grasp.to_dict(),
+            "palm_pose": self.palm_pose.tolist(),
+            "object_pose": self.object_pose.tolist(),
+            "spread": self.spread,
+            "proximal": self.proximal.tolist(),
+            "distal": self.distal.tolist(),
+            "fingertips": self.fingertips.tolist(),
+            "contacts": [
+                {"link": link, "point": p.tolist(), "normal": n.tolist(), "force": float(f)}
+                for link, p, n, f in zip(self.contact_links, self.contact_points,
+                                         self.contact_normals, self.contact_forces, strict=True)
+            ],
+        }
+
+
+def closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
+                 grasp: Grasp) -> ClosedGrasp:
+    """Read the closed grasp from ``data`` (after mj_forward) of a shake scene's model copy."""
+    hand_geoms = set(int(g) for g in hand.geom_ids)
+    obj_geoms = set(int(g) for g in scene.object_geoms)
+    points, normals, forces, links = [], [], [], []
+    wrench = np.zeros(6)
+    prefix = hand.prefix
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        if g1 in hand_geoms and g2 in obj_geoms:
+            sign, hg = 1.0, g1
+        elif g2 in hand_geoms and g1 in obj_geoms:
+            sign, hg = -1.0, g2
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        points.append(c.pos.copy())
+        normals.append(sign * c.frame[:3].copy())
+        forces.append(float(wrench[0]))
+        body = model.body(int(model.geom_bodyid[hg])).name
+        links.append(body[len(prefix):])
+    config = hand.configuration(data)
+    obj_pose = np.eye(4)
+    obj_pose[:3, :3] = data.xmat[scene.object_body].reshape(3, 3)
+    obj_pose[:3, 3] = data.xpos[scene.object_body]
+    return ClosedGrasp(
+        grasp=grasp, palm_pose=config.pose, object_pose=obj_pose, spread=config.spread,
+        proximal=config.proximal, distal=config.distal, fingertips=hand.fingertips(data),
+        contact_points=np.asarray(points).reshape(-1, 3),
+        contact_normals=np.asarray(normals).reshape(-1, 3),
+        contact_forces=np.asarray(forces), contact_links=tuple(links),
+    )

@@ -1,0 +1,112 @@
+"""Every parameter of a grasp-and-shake trial, in one place, with its default and its reason."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from graspsim.errors import ConfigError
+from graspsim.sim.scene import SceneSettings
+
+
+@dataclasses.dataclass(frozen=True)
+class ShakeConfig:
+    """The shake protocol (lengths in metres, times in seconds, angles in degrees).
+
+    Phases, in order (graspsim.sim.trajectory):
+
+    1. start ``backoff`` behind the grasp pose along the approach axis (-z of the palm), fingers
+       at the grasp's pre-shape, spread set; ``approach_time`` to move to the grasp pose;
+    2. close: every finger commanded to fully closed (GraspIt!'s autoGrasp; the servos are torque
+       limited so fingers stop on contact and squeeze), ``close_time`` (the hand closes freely in
+       0.96 s); then ``settle_time`` with everything still;
+    3. lift ``lift_height`` straight up in ``lift_time``;
+    4. shake: for each world axis in ``shake_axes``, ``shake_cycles`` cycles of
+       +-``shake_amplitude`` at ``shake_frequency``; then ``twist_cycles`` cycles of
+       +-``twist_amplitude`` about the approach axis (defaults: +-5 cm along x, y, z at 2 Hz, two
+       cycles each, then +-30 deg, as Get a Grip shakes +-5 cm and the thesis "vigorously");
+       each segment's sinusoid rises and fades over a quarter of its first and last cycle so the
+       wrist starts and stops at rest;
+    5. hold still for ``hold_time``.
+
+    Outcome (graspsim.sim.outcome): a trial succeeds when, at the end, the object is off the
+    table (no table contact and raised at least ``min_lift`` above its resting height), still
+    touched by the hand, and its pose in the palm frame has moved less than ``max_slip`` metres
+    and ``max_rotation`` degrees since the lift began.
+
+    Perturbations per trial (seeded): palm position, Gaussian ``pose_noise`` m per axis; palm
+    orientation, a rotation about a random axis by a Gaussian angle of ``angle_noise`` deg;
+    object mass and friction, uniform factors in 1 +- ``mass_noise`` / ``friction_noise``;
+    shake and twist phases, uniform in [0, 2 pi).
+
+    Label: success rate over valid trials (unstable and invalid trials are left out) >=
+    ``success_threshold`` (the thesis: 8 of 10).
+
+    ``max_object_speed``: an object faster than this (m/s) means the contact solver blew up; the
+    trial is ``unstable`` (the shake's own peak speed is 2 pi A f = 0.63 m/s).
+    """
+
+    backoff: float = 0.06
+    approach_time: float = 0.5
+    close_time: float = 1.2
+    settle_time: float = 0.3
+    lift_height: float = 0.15
+    lift_time: float = 1.0
+    shake_amplitude: float = 0.05
+    shake_frequency: float = 2.0
+    shake_cycles: int = 2
+    shake_axes: tuple[str, ...] = ("x", "y", "z")
+    twist_amplitude: float = 30.0
+    twist_cycles: int = 2
+    hold_time: float = 0.5
+    pose_noise: float = 0.003
+    angle_noise: float = 2.0
+    mass_noise: float = 0.15
+    friction_noise: float = 0.15
+    min_lift: float = 0.05
+    max_slip: float = 0.03
+    max_rotation: float = 20.0
+    max_object_speed: float = 20.0
+    success_threshold: float = 0.8
+    scene: SceneSettings = SceneSettings()
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name == "shake_axes":
+                if not all(a in ("x", "y", "z") for a in value):
+                    raise ConfigError(f"shake_axes must be a list of 'x', 'y', 'z', got {value!r}")
+                object.__setattr__(self, "shake_axes", tuple(value))
+            elif f.name == "scene":
+                if not isinstance(value, SceneSettings):
+                    raise ConfigError("scene must be a SceneSettings")
+            elif f.name in ("shake_cycles", "twist_cycles"):
+                if not isinstance(value, int) or value < 0:
+                    raise ConfigError(f"{f.name} must be a whole number >= 0, got {value!r}")
+            elif not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
+                raise ConfigError(f"{f.name} must be a finite number >= 0, got {value!r}")
+        if not 0.0 < self.success_threshold <= 1.0:
+            raise ConfigError("success_threshold must lie in (0, 1]")
+        if self.close_time <= 0 or self.shake_frequency <= 0:
+            raise ConfigError("close_time and shake_frequency must be > 0")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> ShakeConfig:
+        """A config from plain values (TOML/JSON); unknown keys are refused by name."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown shake setting(s) {unknown}: known are {sorted(known)}")
+        data = dict(data)
+        if "scene" in data:
+            scene = data["scene"]
+            sknown = {f.name for f in dataclasses.fields(SceneSettings)}
+            if not isinstance(scene, dict) or set(scene) - sknown:
+                raise ConfigError(f"unknown scene setting(s): known are {sorted(sknown)}")
+            data["scene"] = SceneSettings(**scene)
+        return cls(**data)
+
+    def to_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["shake_axes"] = list(self.shake_axes)
+        return out

@@ -1,0 +1,210 @@
+"""A grasp: which object, where the palm goes in the object's frame, and the hand's pre-shape.
+
+The hand pose is the Barrett palm frame (``graspsim.assets.hand``: origin at the palm face's
+centre, +z the approach direction) expressed in the object's frame (the frame of its mesh and
+``model.xml``). A grasp serialises to JSON::
+
+    {"object": "soda_can", "position": [x, y, z], "quaternion": [w, x, y, z],
+     "spread": 0.0, "preshape": [0, 0, 0], "name": "...", "description": "...", "expect": "hold"}
+
+Reference grasps, chosen as a person would, ship in ``objects/<name>/grasps.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from graspsim.errors import GraspsimError
+
+#: A quaternion whose norm is further than this from 1 is refused rather than normalised.
+QUAT_TOLERANCE = 1e-3
+SPREAD_RANGE = (0.0, math.pi)
+PRESHAPE_RANGE = (0.0, 2.5)
+EXPECTATIONS = ("hold", "fail")
+
+
+class GraspError(GraspsimError, ValueError):
+    """A grasp that cannot be run: bad numbers, unknown object, or a pose inside the object."""
+
+
+def _vector(value, n: int, field: str) -> tuple[float, ...]:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise GraspError(f"grasp {field} must be {n} numbers, got {value!r}") from exc
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise GraspError(f"grasp {field} must be {n} finite numbers, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def quat_to_mat(q) -> np.ndarray:
+    """(3, 3) rotation of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def mat_to_quat(mat) -> np.ndarray:
+    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation."""
+    m = np.asarray(mat, dtype=float)
+    tr = np.trace(m)
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
+    q = np.asarray(q)
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0 else q
+
+
+@dataclasses.dataclass(frozen=True)
+class Grasp:
+    """A grasp of ``object``.
+
+    position : (3,) metres, the palm origin in the object frame
+    quaternion : (4,) w x y z, the palm frame's orientation in the object frame (unit; a norm
+        within 1e-3 of 1 is normalised, anything else refused)
+    spread : rad, 0..pi (0: F1 and F2 side by side opposite F3; pi/3: three fingers 120 deg apart)
+    preshape : (3,) rad, finger closure of F1, F2, F3 before closing (0 = open), 0..2.5
+    name, description : for people; expect : "hold" or "fail" for reference grasps, else None
+    """
+
+    object: str
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]
+    spread: float = 0.0
+    preshape: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = ""
+    description: str = ""
+    expect: str | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.object, str) or not self.object:
+            raise GraspError("grasp object must be an object name such as 'soda_can'")
+        set_ = object.__setattr__
+        set_(self, "position", _vector(self.position, 3, "position"))
+        quat = np.asarray(_vector(self.quaternion, 4, "quaternion"))
+        norm = float(np.linalg.norm(quat))
+        if abs(norm - 1.0) > QUAT_TOLERANCE:
+            raise GraspError(
+                f"grasp quaternion {list(self.quaternion)} has norm {norm:.6g}, not 1: give a unit "
+                "quaternion (w, x, y, z), e.g. [1, 0, 0, 0] for the object's own axes")
+        set_(self, "quaternion", tuple(float(v) for v in quat / norm))
+        spread = _vector([self.spread], 1, "spread")[0]
+        if not SPREAD_RANGE[0] <= spread <= SPREAD_RANGE[1]:
+            raise GraspError(f"grasp spread {spread} rad is outside 0..pi")
+        set_(self, "spread", spread)
+        preshape = _vector(self.preshape, 3, "preshape")
+        if not all(PRESHAPE_RANGE[0] <= v <= PRESHAPE_RANGE[1] for v in preshape):
+            raise GraspError(f"grasp preshape {list(preshape)} must lie in 0..2.5 rad per finger")
+        set_(self, "preshape", preshape)
+        if self.expect is not None and self.expect not in EXPECTATIONS:
+            raise GraspError(f"grasp expect must be 'hold', 'fail' or absent, got {self.expect!r}")
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(4, 4) the palm frame in the object frame, metres."""
+        pose = np.eye(4)
+        pose[:3, :3] = quat_to_mat(self.quaternion)
+        pose[:3, 3] = self.position
+        return pose
+
+    @classmethod
+    def from_pose(cls, object: str, pose, **kwargs) -> Grasp:
+        """A grasp from a (4, 4) palm pose in the object frame."""
+        pose = np.asarray(pose, dtype=float)
+        return cls(object, tuple(pose[:3, 3]), tuple(mat_to_quat(pose[:3, :3])), **kwargs)
+
+    def to_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["position"], out["quaternion"] = list(self.position), list(self.quaternion)
+        out["preshape"] = list(self.preshape)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Grasp:
+        if not isinstance(data, dict):
+            raise GraspError(f"a grasp must be a JSON object, got {type(data).__name__}")
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - fields)
+        if unknown:
+            raise GraspError(f"unknown grasp key(s) {unknown}: known keys are {sorted(fields)}")
+        missing = [k for k in ("object", "position", "quaternion") if k not in data]
+        if missing:
+            raise GraspError(f"grasp is missing {missing}")
+        return cls(**data)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> Grasp:
+        try:
+            return cls.from_dict(json.loads(text))
+        except json.JSONDecodeError as exc:
+            raise GraspError(f"grasp is not valid JSON: {exc}") from exc
+
+
+def load_grasp(path: str | Path) -> Grasp:
+    """Read one grasp from a JSON file."""
+    path = Path(path)
+    if not path.is_file():
+        raise GraspError(f"{path}: no such grasp file")
+    return Grasp.from_json(path.read_text())
+
+
+def check_grasp(grasp: Grasp):
+    """Check a grasp against its object; return the object model.
+
+    Refuses an unknown object (UnknownObjectError) and a palm origin inside the object's mesh.
+    """
+    from graspsim.assets import geometry
+    from graspsim.assets.objects import load
+
+    model = load(grasp.object)
+    inside = geometry.inside_mesh(model.mesh.vertices, model.mesh.faces,
+                                  np.asarray(grasp.position)[None])[0]
+    if inside:
+        raise GraspError(
+            f"grasp {grasp.name or ''} puts the palm at {list(np.round(grasp.position, 4))} m, "
+            f"inside {grasp.object}: move it outside the object along -z of the palm (the "
+            "approach direction points into the object)")
+    return model
+
+
+def reference_grasps(object_name: str) -> list[Grasp]:
+    """The reference grasps shipped in ``objects/<name>/grasps.json``."""
+    from graspsim.assets.objects import load
+
+    folder = load(object_name).folder
+    path = folder / "grasps.json"
+    if not path.is_file():
+        raise GraspError(f"{object_name} has no reference grasps ({path} is missing)")
+    data = json.loads(path.read_text())
+    return [Grasp.from_dict({"object": object_name, **g}) for g in data["grasps"]]
+
+
+def reference_grasp(object_name: str, name: str) -> Grasp:
+    """One reference grasp by name; the error lists the names there are."""
+    grasps = reference_grasps(object_name)
+    for g in grasps:
+        if g.name == name:
+            return g
+    names = ", ".join(g.name for g in grasps)
+    raise GraspError(f"{object_name} has no reference grasp {name!r}: it has {names}")

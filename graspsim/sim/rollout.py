@@ -1,0 +1,260 @@
+"""Grasp-and-shake trials: open-loop trajectories run by ``mujoco.rollout``, outcomes, labels.
+
+One grasp's trials share the compiled scene (reset data, no recompiling): each trial gets a copy
+of the model with its own wrist mount, object mass and friction, and its own control array; all
+trials of a grasp run in one ``mujoco.rollout`` call, across C threads, with no Python per step.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import os
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from graspsim.assets.hand import FINGER_CLOSE, BarrettHand, WristSingularityError
+from graspsim.sim.closed import ClosedGrasp, closed_grasp
+from graspsim.sim.config import ShakeConfig
+from graspsim.sim.grasp import Grasp, check_grasp
+from graspsim.sim.outcome import STATUSES, TrialOutcome, evaluate
+from graspsim.sim.scene import ShakeScene, shake_scene
+from graspsim.sim.trajectory import finger_commands, palm_trajectory, perturbation, timeline
+
+STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+#: Penetration (m) of a hand geom into the object or table at the start that makes a trial invalid.
+START_PENETRATION = 1e-4
+
+
+def _warnings(data: mujoco.MjData) -> dict[str, int]:
+    return {mujoco.mjtWarning(i).name: int(data.warning[i].number)
+            for i in range(len(data.warning)) if data.warning[i].number}
+
+
+@dataclasses.dataclass
+class ShakeResult:
+    """The trials of one grasp: outcomes, success rate over valid trials, label, closed state.
+
+    success_rate is None (and label None) when no trial was valid.
+    """
+
+    grasp: Grasp
+    trials: list[TrialOutcome]
+    success_rate: float | None
+    label: bool | None
+    closed: ClosedGrasp | None
+    seed: int
+    config: ShakeConfig
+    seconds: float
+
+    @property
+    def statuses(self) -> dict[str, int]:
+        counts = {s: 0 for s in STATUSES}
+        for t in self.trials:
+            counts[t.status] += 1
+        return counts
+
+    def to_dict(self) -> dict:
+        return {
+            "grasp": self.grasp.to_dict(),
+            "trials": [t.to_dict() for t in self.trials],
+            "success_rate": self.success_rate,
+            "label": self.label,
+            "statuses": self.statuses,
+            "seed": self.seed,
+            "seconds": round(self.seconds, 3),
+            "closed": self.closed.to_dict() if self.closed is not None else None,
+            "config": self.config.to_dict(),
+        }
+
+
+@dataclasses.dataclass
+class PreparedTrial:
+    """Everything one trial needs before it runs; ``invalid`` holds the reason it cannot."""
+
+    model: mujoco.MjModel
+    state: np.ndarray | None
+    ctrl: np.ndarray | None
+    palm_positions: np.ndarray | None
+    perturbation: dict
+    invalid: str = ""
+
+
+class TrialRunner:
+    """Runs shake trials of grasps on one object's scene with one config."""
+
+    def __init__(self, scene: ShakeScene, config: ShakeConfig):
+        self.scene = scene
+        self.config = config
+        self.line = timeline(config, scene.model.opt.timestep)
+        self.rest_height = float(scene.model.qpos0[scene.object_qpos][2])
+
+    # -- preparing ----------------------------------------------------------------------------
+
+    def _grasp_model(self, grasp: Grasp) -> tuple[mujoco.MjModel, BarrettHand, np.ndarray]:
+        model = self.scene.model_copy()
+        hand = BarrettHand(model, prefix=self.scene.hand.prefix)
+        palm = self.scene.palm_pose(grasp.pose)
+        hand.set_mount(palm)
+        return model, hand, palm
+
+    def _start_collisions(self, model: mujoco.MjModel, data: mujoco.MjData,
+                          hand: BarrettHand) -> list[str]:
+        hand_geoms = set(int(g) for g in hand.geom_ids)
+        hits = []
+        for i in range(data.ncon):
+            c = data.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if (g1 in hand_geoms) != (g2 in hand_geoms) and c.dist < -START_PENETRATION:
+                hg, other = (g1, g2) if g1 in hand_geoms else (g2, g1)
+                hits.append(f"{model.geom(hg).name} with {model.geom(other).name} "
+                            f"({-1000 * c.dist:.1f} mm deep)")
+        return hits
+
+    def prepare(self, grasp: Grasp, model: mujoco.MjModel, hand: BarrettHand, palm: np.ndarray,
+                pert: dict | None) -> PreparedTrial:
+        """A trial's model copy (perturbed), initial state and controls; None = nominal."""
+        cfg, line = self.config, self.line
+        pert = pert or {"offset": np.zeros(3), "rotation": np.eye(3), "mass_factor": 1.0,
+                        "friction_factor": 1.0, "shake_phases": None, "angle_deg": 0.0}
+        trial_model = model if pert["mass_factor"] == 1.0 and pert["friction_factor"] == 1.0 \
+            else self._perturbed_model(model, pert)
+        pose = palm.copy()
+        pose[:3, :3] = pert["rotation"] @ palm[:3, :3]
+        pose[:3, 3] += pert["offset"]
+        record = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                  for k, v in pert.items() if k != "rotation"}
+        if pose[2, 3] < 0.0:
+            return PreparedTrial(trial_model, None, None, None, record,
+                                 "the palm is below the table top")
+        poses = palm_trajectory(pose, cfg, line, pert["shake_phases"])
+        try:
+            wrist = hand.wrist_ctrl_trajectory(poses, line.dt)
+        except WristSingularityError as exc:
+            return PreparedTrial(trial_model, None, None, None, record, str(exc))
+        ctrl = np.zeros((line.steps, trial_model.nu))
+        ctrl[:, hand.wrist_ctrl_ids] = wrist
+        ctrl[:, hand.finger_ctrl_ids] = finger_commands(grasp.preshape, FINGER_CLOSE, line)
+        ctrl[:, hand.spread_ctrl_id] = grasp.spread
+        data = mujoco.MjData(trial_model)
+        pre = np.asarray(grasp.preshape)
+        hand_view = BarrettHand(trial_model, prefix=hand.prefix)
+        hand_view.set_configuration(data, pose=poses[0], spread=grasp.spread, proximal=pre,
+                                    distal=pre / 3.0)
+        hits = self._start_collisions(trial_model, data, hand_view)
+        if hits:
+            return PreparedTrial(trial_model, None, None, None, record,
+                                 "the start pose is in collision: " + "; ".join(hits))
+        state = np.empty(mujoco.mj_stateSize(trial_model, STATE_SPEC))
+        mujoco.mj_getState(trial_model, data, state, STATE_SPEC)
+        return PreparedTrial(trial_model, state, ctrl, poses[:, :3, 3], record)
+
+    def _perturbed_model(self, model: mujoco.MjModel, pert: dict) -> mujoco.MjModel:
+        m = copy.copy(model)  # keeps the grasp's wrist mount
+        body = self.scene.object_body
+        m.body_mass[body] *= pert["mass_factor"]
+        m.body_inertia[body] *= pert["mass_factor"]
+        m.geom_friction[self.scene.object_geoms, 0] *= pert["friction_factor"]
+        return m
+
+    # -- running ------------------------------------------------------------------------------
+
+    def run(self, prepared: list[PreparedTrial], nthread: int) -> list[TrialOutcome]:
+        """Run the valid trials in one batched rollout; evaluate every trial."""
+        runnable = [i for i, p in enumerate(prepared) if not p.invalid]
+        outcomes: list[TrialOutcome | None] = [None] * len(prepared)
+        for i, p in enumerate(prepared):
+            if p.invalid:
+                outcomes[i] = TrialOutcome("invalid", p.invalid, perturbation=p.perturbation)
+        if runnable:
+            batch = [prepared[i] for i in runnable]
+            states, sensors, warnings = self._rollout(batch, nthread)
+            if any(warnings):
+                # attribute warnings to trials: rerun each alone (rare: only when MuJoCo warned)
+                per_trial = [self._rollout([p], 1)[2][0] for p in batch]
+            else:
+                per_trial = [{} for _ in batch]
+            for k, i in enumerate(runnable):
+                out = evaluate(self.scene.sensor, states[k, :, 0], sensors[k],
+                               prepared[i].palm_positions, self.rest_height, self.line,
+                               self.config, per_trial[k], self.scene.link_bodies)
+                out.perturbation = prepared[i].perturbation
+                outcomes[i] = out
+        return outcomes
+
+    def _rollout(self, batch: list[PreparedTrial], nthread: int, nstep: int | None = None):
+        nthread = max(1, min(nthread, len(batch)))
+        datas = [mujoco.MjData(batch[0].model) for _ in range(nthread)]
+        nstep = nstep or self.line.steps
+        states, sensors = mj_rollout.rollout(
+            [p.model for p in batch], datas, np.stack([p.state for p in batch]),
+            np.stack([p.ctrl[:nstep] for p in batch]), nstep=nstep)
+        warns = _warnings_of(datas)
+        return states, sensors, [warns] * len(batch) if warns else [{} for _ in batch]
+
+    def close(self, grasp: Grasp, prepared: PreparedTrial) -> ClosedGrasp | None:
+        """The nominal grasp's state at the end of closing and settling (before the lift)."""
+        if prepared.invalid:
+            return None
+        nstep = self.line.start("lift")
+        states, _, warns = self._rollout([prepared], 1, nstep=nstep)
+        if warns[0] or not np.all(np.isfinite(states)):
+            return None
+        data = mujoco.MjData(prepared.model)
+        mujoco.mj_setState(prepared.model, data, states[0, -1], STATE_SPEC)
+        data.ctrl[:] = prepared.ctrl[nstep - 1]  # the state holds no ctrl: squeeze as the trial
+        mujoco.mj_forward(prepared.model, data)
+        hand = BarrettHand(prepared.model, prefix=self.scene.hand.prefix)
+        return closed_grasp(self.scene, hand, prepared.model, data, grasp)
+
+    def shake(self, grasp: Grasp, trials: int = 10, seed: int = 0, nthread: int | None = None,
+              with_closed: bool = True) -> ShakeResult:
+        start = time.perf_counter()
+        model, hand, palm = self._grasp_model(grasp)
+        prepared = [self.prepare(grasp, model, hand, palm,
+                                 perturbation(np.random.default_rng([seed, i]), self.config))
+                    for i in range(trials)]
+        nthread = nthread or min(trials, os.cpu_count() or 1)
+        outcomes = self.run(prepared, nthread)
+        closed = self.close(grasp, self.prepare(grasp, model, hand, palm, None)) \
+            if with_closed else None
+        valid = [o for o in outcomes if o.valid]
+        rate = sum(o.success for o in valid) / len(valid) if valid else None
+        label = None if rate is None else bool(rate >= self.config.success_threshold - 1e-12)
+        return ShakeResult(grasp, outcomes, rate, label, closed, seed, self.config,
+                           time.perf_counter() - start)
+
+
+def _warnings_of(datas: list[mujoco.MjData]) -> dict[str, int]:
+    total: dict[str, int] = {}
+    for d in datas:
+        for k, v in _warnings(d).items():
+            total[k] = total.get(k, 0) + v
+    return total
+
+
+def shake(grasp: Grasp, trials: int = 10, seed: int = 0, config: ShakeConfig | None = None,
+          nthread: int | None = None) -> ShakeResult:
+    """Run ``trials`` perturbed grasp-and-shake trials of ``grasp``.
+
+    Returns per-trial outcomes and diagnostics, the success rate over valid trials, the label
+    (rate >= config.success_threshold), and the nominal closed-hand state. The same seed gives
+    the same outcomes. Raises GraspError / UnknownObjectError for a grasp that cannot be run.
+    """
+    config = config or ShakeConfig()
+    check_grasp(grasp)
+    scene = shake_scene(grasp.object, config.scene)
+    return TrialRunner(scene, config).shake(grasp, trials, seed, nthread)
+
+
+def close_grasp(grasp: Grasp, config: ShakeConfig | None = None) -> ClosedGrasp | None:
+    """Only approach and close the nominal grasp (as a trial does) and return the closed state;
+    None when the grasp's start is invalid or the closing was unstable."""
+    config = config or ShakeConfig()
+    check_grasp(grasp)
+    runner = TrialRunner(shake_scene(grasp.object, config.scene), config)
+    model, hand, palm = runner._grasp_model(grasp)
+    return runner.close(grasp, runner.prepare(grasp, model, hand, palm, None))

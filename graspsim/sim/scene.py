@@ -1,0 +1,179 @@
+"""The grasp-and-shake scene: the Barrett hand, one object resting on a table, and the sensors that
+the trial's outcome is read from. Composed with dm_control.mjcf, compiled once per object and
+setting, reused for every trial.
+
+World frame = table frame: the table top is z = 0, the object rests at its resting pose
+(``ObjectModel.resting_pos/quat``), so a grasp's palm pose in the world is
+``T_world_object @ grasp.pose``.
+
+Sensors (one row of ``sensordata`` per step, read by :mod:`graspsim.sim.outcome`):
+
+- ``object_in_palm_pos`` / ``object_in_palm_quat``: the object's centre of mass and inertial
+  frame in the palm frame (slip is measured there);
+- ``object_pos``: the object frame's origin in the world; ``palm_pos``: the palm's;
+- ``hand_object``: contacts between the hand (palm subtree) and the object: count, min distance;
+- ``link_<body>``: contacts of each hand link body with the object: count;
+- ``object_table``: contacts between the object and the table: count;
+- ``any_contact``: every contact in the scene: count, min distance (deepest penetration).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import functools
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from graspsim.assets.hand import BARRETT_XML, BarrettHand
+from graspsim.assets.kinematics import BODIES as HAND_BODIES
+from graspsim.assets.objects import ObjectModel
+from graspsim.assets.objects import load as load_object
+from graspsim.sim.grasp import quat_to_mat
+
+HAND_PREFIX = "barrett/"
+TABLE_HALF_SIZE = (0.5, 0.5, 0.02)  # metres: a 1 m x 1 m table, 4 cm thick, top at z = 0
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneSettings:
+    """Physics options of the shake scene.
+
+    timestep : s. 2 ms, the hand's design step (models/barrett/README.md).
+    impratio : ratio of frictional to normal constraint impedance; 100 is the hand's tuned value
+        (a held 0.5 kg box creeps 0.08 mm/s at 100, 0.76 mm/s at 10).
+    noslip_iterations : MuJoCo's post-solver slip removal; 0 (off) by default: it costs about
+        2x and the elliptic cone with impratio 100 already holds objects.
+    """
+
+    timestep: float = 0.002
+    impratio: float = 100.0
+    noslip_iterations: int = 0
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    table_friction: float = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorSlice:
+    adr: int
+    dim: int
+
+
+class ShakeScene:
+    """A compiled scene of the hand and one object. Build with :func:`shake_scene` (cached).
+
+    model : the compiled MjModel; do not edit it, take :meth:`model_copy` per grasp.
+    hand : BarrettHand bound to ``model`` (prefix "barrett/").
+    object : the ObjectModel; object_body : id of its body; object_qpos : slice of its free
+        joint's qpos (7: position, quaternion w x y z); object_geoms : its collision geom ids.
+    sensors : name -> SensorSlice into data.sensordata.
+    """
+
+    def __init__(self, model: mujoco.MjModel, obj: ObjectModel, settings: SceneSettings):
+        self.model = model
+        self.settings = settings
+        self.object = obj
+        self.hand = BarrettHand(model, prefix=HAND_PREFIX)
+        self.object_body = model.body(f"{obj.name}/{obj.name}").id
+        free = model.body(f"{obj.name}/").id
+        joint = int(model.body_jntadr[free])
+        adr = int(model.jnt_qposadr[joint])
+        self.object_qpos = slice(adr, adr + 7)
+        self.object_dof = slice(int(model.jnt_dofadr[joint]), int(model.jnt_dofadr[joint]) + 6)
+        self.object_geoms = np.array([g for g in range(model.ngeom)
+                                      if model.geom_bodyid[g] == self.object_body
+                                      and model.geom_contype[g]])
+        self.table_geom = model.geom("table").id
+        self.hand_geoms = np.array(self.hand.geom_ids)
+        self.sensors = {
+            model.sensor(i).name: SensorSlice(int(model.sensor_adr[i]), int(model.sensor_dim[i]))
+            for i in range(model.nsensor)
+        }
+        self.link_bodies = HAND_BODIES
+
+    @property
+    def object_pose(self) -> np.ndarray:
+        """(4, 4) the object's resting pose in the world (its pose at qpos0)."""
+        pose = np.eye(4)
+        pose[:3, :3] = quat_to_mat(self.model.qpos0[self.object_qpos][3:])
+        pose[:3, 3] = self.model.qpos0[self.object_qpos][:3]
+        return pose
+
+    def palm_pose(self, grasp_pose: np.ndarray) -> np.ndarray:
+        """(4, 4) world pose of a palm pose given in the object frame (at the resting pose)."""
+        return self.object_pose @ np.asarray(grasp_pose, dtype=float)
+
+    def model_copy(self) -> mujoco.MjModel:
+        """A private copy of the compiled model (for a grasp's wrist mount and perturbations)."""
+        return copy.copy(self.model)
+
+    def sensor(self, sensordata: np.ndarray, name: str) -> np.ndarray:
+        """The columns of sensor ``name`` in ``sensordata`` (..., nsensordata)."""
+        s = self.sensors[name]
+        return sensordata[..., s.adr:s.adr + s.dim]
+
+
+def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
+    """The scene as a dm_control MJCF model (not compiled)."""
+    arena = mjcf.RootElement(model=f"shake_{obj.name}")
+    arena.option.timestep = settings.timestep
+    arena.option.impratio = settings.impratio
+    arena.option.integrator = settings.integrator
+    arena.option.cone = settings.cone
+    arena.option.noslip_iterations = settings.noslip_iterations
+    arena.visual.__getattr__("global").offwidth = 1280
+    arena.visual.__getattr__("global").offheight = 960
+    arena.worldbody.add("light", name="top", pos=[0, 0, 1.5], dir=[0, 0, -1], directional=True)
+    arena.worldbody.add("light", name="side", pos=[0.8, -0.8, 1.0], dir=[-1, 1, -1],
+                        diffuse=[0.3, 0.3, 0.3])
+    arena.worldbody.add("geom", name="table", type="box", size=list(TABLE_HALF_SIZE),
+                        pos=[0, 0, -TABLE_HALF_SIZE[2]], rgba=[0.55, 0.45, 0.35, 1],
+                        friction=[settings.table_friction, 0.005, 0.0001])
+    obj_mjcf = mjcf.from_path(str(obj.mjcf))
+    frame = arena.worldbody.attach(obj_mjcf)
+    frame.pos = list(obj.resting_pos)
+    frame.quat = list(obj.resting_quat)
+    frame.add("freejoint")
+    mount = arena.worldbody.add("site", name="hand_mount", pos=[0, 0, 0.5])
+    hand_mjcf = mjcf.from_path(str(BARRETT_XML))
+    mount.attach(hand_mjcf)
+
+    body = obj_mjcf.find("body", obj.name)
+    palm = hand_mjcf.find("body", "palm")
+    table = arena.worldbody.find("geom", "table")
+    add = arena.sensor.add
+    # "body" is the inertial frame: slip is measured at the object's centre of mass
+    add("framepos", name="object_in_palm_pos", objtype="body", objname=body,
+        reftype="xbody", refname=palm)
+    add("framequat", name="object_in_palm_quat", objtype="body", objname=body,
+        reftype="xbody", refname=palm)
+    add("framepos", name="object_pos", objtype="xbody", objname=body)
+    add("framepos", name="palm_pos", objtype="xbody", objname=palm)
+    add("contact", name="hand_object", subtree1=palm, body2=body, data="found dist",
+        reduce="mindist")
+    for link in HAND_BODIES:
+        add("contact", name=f"link_{link}", body1=hand_mjcf.find("body", link), body2=body,
+            data="found", reduce="mindist")
+    add("contact", name="object_table", geom1=table, body2=body, data="found", reduce="mindist")
+    add("contact", name="any_contact", data="found dist", reduce="mindist")
+    return arena
+
+
+def compile_scene(arena: mjcf.RootElement) -> mujoco.MjModel:
+    """Compile a dm_control scene with MuJoCo directly (no dm_control Physics, no renderer)."""
+    return mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_scene(folder: str, settings: SceneSettings) -> ShakeScene:
+    obj = load_object(folder)
+    return ShakeScene(compile_scene(compose(obj, settings)), obj, settings)
+
+
+def shake_scene(object_name: str, settings: SceneSettings | None = None) -> ShakeScene:
+    """The compiled scene for an object (name or built folder), cached per object and settings."""
+    obj = load_object(object_name)
+    return _cached_scene(str(obj.folder), settings or SceneSettings())
