@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "graspsim.cli.objects",
     "graspsim.cli.hand",
     "graspsim.cli.evaluate",
+    "graspsim.cli.render",
 )
 
 
