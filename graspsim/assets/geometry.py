@@ -17,8 +17,9 @@ def inside_mesh(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray,
     vertices : (v, 3) float, metres; faces : (f, 3) int; points : (n, 3) float, metres.
     Counts crossings of the ray from each point towards +z (odd = inside). Triangles are binned by
     their xy bounding boxes into a ``cells`` x ``cells`` grid so that each point is tested only
-    against the triangles over it. A ray that grazes an edge exactly is a measure-zero event for
-    sampled points; the crossing test uses half-open edge rules so that a shared edge counts once.
+    against the triangles over it. Meant for sampled points: a ray that passes exactly through a
+    vertex or an edge (a point on a lathe's axis, say) can be miscounted, a measure-zero event
+    for random samples; for a single chosen point use trimesh.proximity.signed_distance.
     """
     tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]  # (f, 3, 3)
     points = np.asarray(points, dtype=float).reshape(-1, 3)

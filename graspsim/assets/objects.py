@@ -18,7 +18,9 @@ The nine thesis objects live in the repository's ``objects/``; user meshes built
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import fcntl
 import functools
 import hashlib
 import json
@@ -261,6 +263,19 @@ def _build_key(mesh: trimesh.Trimesh, spec: ObjectSpec) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
+@contextlib.contextmanager
+def _build_lock(root: Path, name: str):
+    """An exclusive lock per object folder, so parallel processes (pytest -n, a process pool)
+    never rebuild the same object at once."""
+    root.mkdir(parents=True, exist_ok=True)
+    with open(root / f".{name}.lock", "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def build(name: str, root: Path | None = None, mesh: trimesh.Trimesh | None = None,
           spec: ObjectSpec | None = None, force: bool = False) -> tuple[ObjectModel, dict]:
     """Build (or reuse) object ``name`` into ``root/name``; return (model, build report).
@@ -269,6 +284,17 @@ def build(name: str, root: Path | None = None, mesh: trimesh.Trimesh | None = No
     ``mesh`` and ``spec``. Everything is written to a temporary folder and moved into place at the
     end, so a failure leaves the previous build (or nothing) untouched.
     """
+    if spec is None and name not in CATALOG:
+        raise UnknownObjectError(f"unknown object {name!r}: built-in objects are "
+                                 f"{', '.join(builtin_names())}")
+    builtin = name in CATALOG and mesh is None
+    lock_root = Path(root) if root is not None else (OBJECTS_DIR if builtin else user_objects_dir())
+    with _build_lock(lock_root, name):
+        return _build(name, root, mesh, spec, force)
+
+
+def _build(name: str, root: Path | None, mesh: trimesh.Trimesh | None, spec: ObjectSpec | None,
+           force: bool) -> tuple[ObjectModel, dict]:
     start = time.perf_counter()
     if spec is None:
         if name not in CATALOG:

@@ -18,6 +18,7 @@ from graspsim.errors import GraspsimError
 # Subcommand modules, in the order they appear in ``graspsim --help``.
 COMMAND_MODULES = (
     "graspsim.cli.objects",
+    "graspsim.cli.shake",
     "graspsim.cli.hand",
     "graspsim.cli.evaluate",
     "graspsim.cli.render",

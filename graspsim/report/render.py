@@ -135,22 +135,22 @@ def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None) -
     config = config or ShakeConfig()
     check_grasp(grasp)
     runner = TrialRunner(shake_scene(grasp.object, config.scene), config)
-    model, hand, palm = runner._grasp_model(grasp)
-    prepared = runner.prepare(grasp, model, hand, palm, None)
+    prepared = runner.nominal_trial(grasp)
+    palm = runner.scene.palm_pose(grasp.pose)
     who = f"{grasp.object} grasp {grasp.name!r}" if grasp.name else f"the {grasp.object} grasp"
     if prepared.invalid:
         raise GraspError(f"{who} cannot be rendered: {prepared.invalid}")
     all_steps = _phase_steps(runner.line, prepared.palm_positions, config)
     steps = {p: all_steps[p] for p in phases}
     nstep = max(steps.values())
-    states, _, warnings = runner._rollout([prepared], 1, nstep=nstep)
-    if warnings[0] or not np.all(np.isfinite(states)):
+    states, _, warnings = runner.simulate(prepared, nstep)
+    if warnings or not np.all(np.isfinite(states)):
         raise GraspError(f"{who} cannot be rendered: the simulation went unstable before the "
-                         f"last key frame ({warnings[0] or 'non-finite state'})")
+                         f"last key frame ({warnings or 'non-finite state'})")
     frames = {}
     for phase, k in steps.items():
         data = mujoco.MjData(prepared.model)
-        mujoco.mj_setState(prepared.model, data, states[0, k - 1], STATE_SPEC)
+        mujoco.mj_setState(prepared.model, data, states[k - 1], STATE_SPEC)
         data.ctrl[:] = prepared.ctrl[k - 1]  # the state holds no ctrl
         mujoco.mj_forward(prepared.model, data)
         frames[phase] = data

@@ -43,7 +43,10 @@ class ShakeConfig:
     ``success_threshold`` (the thesis: 8 of 10).
 
     ``max_object_speed``: an object faster than this (m/s) means the contact solver blew up; the
-    trial is ``unstable`` (the shake's own peak speed is 2 pi A f = 0.63 m/s).
+    trial is ``unstable`` (the shake's own peak speed is under 0.8 m/s).
+
+    ``mass_scale`` and ``friction_scale`` multiply the object's nominal mass (and inertia) and
+    friction before the per-trial noise: studies of heavier or more slippery objects.
     """
 
     backoff: float = 0.06
@@ -68,6 +71,8 @@ class ShakeConfig:
     max_rotation: float = 20.0
     max_object_speed: float = 20.0
     success_threshold: float = 0.8
+    mass_scale: float = 1.0
+    friction_scale: float = 1.0
     scene: SceneSettings = SceneSettings()
 
     def __post_init__(self):
@@ -89,6 +94,8 @@ class ShakeConfig:
             raise ConfigError("success_threshold must lie in (0, 1]")
         if self.close_time <= 0 or self.shake_frequency <= 0:
             raise ConfigError("close_time and shake_frequency must be > 0")
+        if self.mass_scale <= 0 or self.friction_scale <= 0:
+            raise ConfigError("mass_scale and friction_scale must be > 0")
 
     @classmethod
     def from_dict(cls, data: dict) -> ShakeConfig:

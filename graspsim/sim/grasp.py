@@ -174,13 +174,15 @@ def check_grasp(grasp: Grasp):
 
     Refuses an unknown object (UnknownObjectError) and a palm origin inside the object's mesh.
     """
-    from graspsim.assets import geometry
+    import trimesh
+
     from graspsim.assets.objects import load
 
     model = load(grasp.object)
-    inside = geometry.inside_mesh(model.mesh.vertices, model.mesh.faces,
-                                  np.asarray(grasp.position)[None])[0]
-    if inside:
+    # exact signed distance (positive inside): robust for a point on a symmetry axis, where a
+    # ray test would graze vertices
+    depth = trimesh.proximity.signed_distance(model.mesh, np.asarray(grasp.position)[None])[0]
+    if depth > 0:
         raise GraspError(
             f"grasp {grasp.name or ''} puts the palm at {list(np.round(grasp.position, 4))} m, "
             f"inside {grasp.object}: move it outside the object along -z of the palm (the "

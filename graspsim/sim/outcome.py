@@ -26,18 +26,22 @@ class TrialOutcome:
     for all but success. Slips are (translation m, rotation deg) of the object in the palm frame
     over each phase; ``contacts_end`` names the hand links touching the object at the end;
     ``deepest_penetration`` is metres (>= 0) over the whole trial; ``tracking_error`` the
-    largest distance (m) between commanded and actual palm position while shaking."""
+    largest distance (m) between commanded and actual palm position while shaking. A trial
+    whose object is on the table or out of the hand when the lift ends is not shaken (it has
+    failed for good): its ``slip_shake`` and ``tracking_error`` are None and
+    ``simulated_seconds`` says where it stopped. Invalid and unstable trials carry None slips."""
 
     status: str
     reason: str = ""
-    slip_close: tuple[float, float] = (0.0, 0.0)
-    slip_lift: tuple[float, float] = (0.0, 0.0)
-    slip_shake: tuple[float, float] = (0.0, 0.0)
-    slip_total: tuple[float, float] = (0.0, 0.0)
+    slip_close: tuple[float, float] | None = None
+    slip_lift: tuple[float, float] | None = None
+    slip_shake: tuple[float, float] | None = None
+    slip_total: tuple[float, float] | None = None
     object_height_gain: float = 0.0
     contacts_end: list[str] = dataclasses.field(default_factory=list)
     deepest_penetration: float = 0.0
-    tracking_error: float = 0.0
+    tracking_error: float | None = None
+    simulated_seconds: float = 0.0
     max_object_speed: float = 0.0
     warnings: dict[str, int] = dataclasses.field(default_factory=dict)
     perturbation: dict = dataclasses.field(default_factory=dict)
@@ -53,7 +57,7 @@ class TrialOutcome:
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
         for key in ("slip_close", "slip_lift", "slip_shake", "slip_total"):
-            out[key] = [float(v) for v in out[key]]
+            out[key] = None if out[key] is None else [float(v) for v in out[key]]
         return out
 
 
@@ -75,7 +79,7 @@ def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_comman
     sensor : callable(sensordata, name) -> columns (ShakeScene.sensor)
     state_time : (T,) simulated time per step; sensordata : (T, nsensordata);
     palm_commands : (T, 3) commanded palm positions, world metres; rest_height : m, the object
-    origin's height at rest.
+    origin's height at rest. The record may stop at the end of the lift (see TrialOutcome).
     """
     if warnings:
         return TrialOutcome("unstable", "MuJoCo warned: " + ", ".join(sorted(warnings)),
@@ -96,6 +100,7 @@ def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_comman
     last = len(sensordata) - 1
     c0, lift0, lift1 = line.start("close"), line.start("lift"), line.stop("lift")
     s0, s1 = line.start("shake"), line.stop("twist")
+    shaken = len(sensordata) >= s1
     links = [name for name in link_names if sensor(sensordata[last], f"link_{name}")[0] > 0]
     touching = sensor(sensordata[last], "hand_object")[0] > 0
     on_table = sensor(sensordata[last], "object_table")[0] > 0
@@ -104,14 +109,16 @@ def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_comman
     found = any_dist[:, 0] > 0
     deepest = float(max(0.0, -any_dist[found, 1].min())) if found.any() else 0.0
     palm = sensor(sensordata, "palm_pos")
-    tracking = float(np.linalg.norm(palm[s0:s1] - palm_commands[s0:s1], axis=1).max()
-                     if s1 > s0 else 0.0)
+    tracking = (float(np.linalg.norm(palm[s0:s1] - palm_commands[s0:s1], axis=1).max())
+                if shaken and s1 > s0 else None)
     total = _slip(pos, quat, lift0, last)
     outcome = TrialOutcome(
-        "failure", slip_close=_slip(pos, quat, c0, lift0), slip_lift=_slip(pos, quat, lift0, lift1),
-        slip_shake=_slip(pos, quat, s0, min(s1, last)), slip_total=total,
+        "failure", slip_close=_slip(pos, quat, c0, lift0),
+        slip_lift=_slip(pos, quat, lift0, lift1 - 1),
+        slip_shake=_slip(pos, quat, s0, s1 - 1) if shaken else None, slip_total=total,
         object_height_gain=gain, contacts_end=links, deepest_penetration=deepest,
-        tracking_error=tracking, max_object_speed=max_speed)
+        tracking_error=tracking, max_object_speed=max_speed,
+        simulated_seconds=len(sensordata) * line.dt)
     if on_table or gain < config.min_lift:
         outcome.reason = "the object is not off the table" + (
             " (it stayed or fell on the table)" if on_table else "")

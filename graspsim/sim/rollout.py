@@ -94,7 +94,8 @@ class TrialRunner:
 
     # -- preparing ----------------------------------------------------------------------------
 
-    def _grasp_model(self, grasp: Grasp) -> tuple[mujoco.MjModel, BarrettHand, np.ndarray]:
+    def grasp_model(self, grasp: Grasp) -> tuple[mujoco.MjModel, BarrettHand, np.ndarray]:
+        """A model copy with the wrist mount at the grasp: (model, its hand, palm world pose)."""
         model = self.scene.model_copy()
         hand = BarrettHand(model, prefix=self.scene.hand.prefix)
         palm = self.scene.palm_pose(grasp.pose)
@@ -120,8 +121,10 @@ class TrialRunner:
         cfg, line = self.config, self.line
         pert = pert or {"offset": np.zeros(3), "rotation": np.eye(3), "mass_factor": 1.0,
                         "friction_factor": 1.0, "shake_phases": None, "angle_deg": 0.0}
-        trial_model = model if pert["mass_factor"] == 1.0 and pert["friction_factor"] == 1.0 \
-            else self._perturbed_model(model, pert)
+        mass = pert["mass_factor"] * cfg.mass_scale
+        friction = pert["friction_factor"] * cfg.friction_scale
+        trial_model = model if mass == 1.0 and friction == 1.0 \
+            else self._perturbed_model(model, mass, friction)
         pose = palm.copy()
         pose[:3, :3] = pert["rotation"] @ palm[:3, :3]
         pose[:3, 3] += pert["offset"]
@@ -152,59 +155,108 @@ class TrialRunner:
         mujoco.mj_getState(trial_model, data, state, STATE_SPEC)
         return PreparedTrial(trial_model, state, ctrl, poses[:, :3, 3], record)
 
-    def _perturbed_model(self, model: mujoco.MjModel, pert: dict) -> mujoco.MjModel:
-        m = copy.copy(model)  # keeps the grasp's wrist mount
+    def _perturbed_model(self, model: mujoco.MjModel, mass: float,
+                         friction: float) -> mujoco.MjModel:
+        """A copy of the grasp's model (its wrist mount kept) with the object's mass and inertia
+        times ``mass`` and its sliding friction times ``friction``."""
+        m = copy.copy(model)
         body = self.scene.object_body
-        m.body_mass[body] *= pert["mass_factor"]
-        m.body_inertia[body] *= pert["mass_factor"]
-        m.geom_friction[self.scene.object_geoms, 0] *= pert["friction_factor"]
+        m.body_mass[body] *= mass
+        m.body_inertia[body] *= mass
+        m.geom_friction[self.scene.object_geoms, 0] *= friction
+        # the constraint solver's scales (dof_invweight0, ...) depend on the masses: without
+        # recomputing them a 3x heavier object makes every trial blow up
+        mujoco.mj_setConst(m, mujoco.MjData(m))
         return m
 
     # -- running ------------------------------------------------------------------------------
 
     def run(self, prepared: list[PreparedTrial], nthread: int) -> list[TrialOutcome]:
-        """Run the valid trials in one batched rollout; evaluate every trial."""
+        """Run the valid trials in batched rollouts; evaluate every trial.
+
+        The trials run to the end of the lift first; those whose object is then still on the
+        table or out of the hand have failed for good and are not shaken (the outcome rule
+        cannot change for them), the others run on through the shake from where they were.
+        """
         runnable = [i for i, p in enumerate(prepared) if not p.invalid]
         outcomes: list[TrialOutcome | None] = [None] * len(prepared)
         for i, p in enumerate(prepared):
             if p.invalid:
                 outcomes[i] = TrialOutcome("invalid", p.invalid, perturbation=p.perturbation)
-        if runnable:
-            batch = [prepared[i] for i in runnable]
-            states, sensors, warnings = self._rollout(batch, nthread)
-            if any(warnings):
-                # attribute warnings to trials: rerun each alone (rare: only when MuJoCo warned)
-                per_trial = [self._rollout([p], 1)[2][0] for p in batch]
-            else:
-                per_trial = [{} for _ in batch]
-            for k, i in enumerate(runnable):
-                out = evaluate(self.scene.sensor, states[k, :, 0], sensors[k],
-                               prepared[i].palm_positions, self.rest_height, self.line,
-                               self.config, per_trial[k], self.scene.link_bodies)
-                out.perturbation = prepared[i].perturbation
-                outcomes[i] = out
+        if not runnable:
+            return outcomes
+        batch = [prepared[i] for i in runnable]
+        split = self.line.stop("lift")
+        states, sensors, warned = self._rollout(batch, nthread, 0, split)
+        records = [(states[k], sensors[k]) for k in range(len(batch))]
+        going = [k for k in range(len(batch)) if not self._failed_at_lift(sensors[k, -1])]
+        if going:
+            more_states, more_sensors, more_warned = self._rollout(
+                [batch[k] for k in going], nthread, split, self.line.steps,
+                initial=states[going, -1])
+            warned = warned or more_warned
+            for j, k in enumerate(going):
+                records[k] = (np.concatenate([states[k], more_states[j]]),
+                              np.concatenate([sensors[k], more_sensors[j]]))
+        for k, i in enumerate(runnable):
+            # attribute warnings to trials by rerunning each alone (rare: only if MuJoCo warned)
+            warns = self._trial_warnings(batch[k], len(records[k][0])) if warned else {}
+            out = evaluate(self.scene.sensor, records[k][0][:, 0], records[k][1],
+                           prepared[i].palm_positions, self.rest_height, self.line,
+                           self.config, warns, self.scene.link_bodies)
+            out.perturbation = prepared[i].perturbation
+            outcomes[i] = out
         return outcomes
 
-    def _rollout(self, batch: list[PreparedTrial], nthread: int, nstep: int | None = None):
+    def _failed_at_lift(self, sensordata: np.ndarray) -> bool:
+        """At the end of the lift: the object lies on the table, or the hand no longer touches."""
+        on_table = self.scene.sensor(sensordata, "object_table")[0] > 0
+        touched = self.scene.sensor(sensordata, "hand_object")[0] > 0
+        return bool(on_table or not touched)
+
+    def _trial_warnings(self, trial: PreparedTrial, nstep: int) -> dict[str, int]:
+        split = self.line.stop("lift")
+        states, _, warns = self._rollout([trial], 1, 0, min(split, nstep))
+        if nstep > split and not warns:
+            _, _, warns = self._rollout([trial], 1, split, nstep, initial=states[:, -1])
+        return warns
+
+    def _rollout(self, batch: list[PreparedTrial], nthread: int, start: int, stop: int,
+                 initial: np.ndarray | None = None):
+        """Steps [start, stop) of each trial from its initial state (or ``initial`` (n, nstate)).
+
+        Returns states (n, stop - start, nstate), sensordata (n, stop - start, nsensordata) and
+        the MuJoCo warnings raised in the batch (name -> count; {} when none).
+        """
         nthread = max(1, min(nthread, len(batch)))
         datas = [mujoco.MjData(batch[0].model) for _ in range(nthread)]
-        nstep = nstep or self.line.steps
+        init = np.stack([p.state for p in batch]) if initial is None else initial
         states, sensors = mj_rollout.rollout(
-            [p.model for p in batch], datas, np.stack([p.state for p in batch]),
-            np.stack([p.ctrl[:nstep] for p in batch]), nstep=nstep)
-        warns = _warnings_of(datas)
-        return states, sensors, [warns] * len(batch) if warns else [{} for _ in batch]
+            [p.model for p in batch], datas, init,
+            np.stack([p.ctrl[start:stop] for p in batch]), nstep=stop - start)
+        return states, sensors, _warnings_of(datas)
+
+    def nominal_trial(self, grasp: Grasp) -> PreparedTrial:
+        """The grasp's unperturbed trial (check ``.invalid`` before running it)."""
+        model, hand, palm = self.grasp_model(grasp)
+        return self.prepare(grasp, model, hand, palm, None)
+
+    def simulate(self, trial: PreparedTrial, stop: int):
+        """Steps [0, stop) of one trial: (states (stop, nstate), sensordata (stop, nsensordata),
+        warnings). The states are mjSTATE_FULLPHYSICS (they hold no ctrl: take trial.ctrl)."""
+        states, sensors, warns = self._rollout([trial], 1, 0, stop)
+        return states[0], sensors[0], warns
 
     def close(self, grasp: Grasp, prepared: PreparedTrial) -> ClosedGrasp | None:
         """The nominal grasp's state at the end of closing and settling (before the lift)."""
         if prepared.invalid:
             return None
         nstep = self.line.start("lift")
-        states, _, warns = self._rollout([prepared], 1, nstep=nstep)
-        if warns[0] or not np.all(np.isfinite(states)):
+        states, _, warns = self.simulate(prepared, nstep)
+        if warns or not np.all(np.isfinite(states)):
             return None
         data = mujoco.MjData(prepared.model)
-        mujoco.mj_setState(prepared.model, data, states[0, -1], STATE_SPEC)
+        mujoco.mj_setState(prepared.model, data, states[-1], STATE_SPEC)
         data.ctrl[:] = prepared.ctrl[nstep - 1]  # the state holds no ctrl: squeeze as the trial
         mujoco.mj_forward(prepared.model, data)
         hand = BarrettHand(prepared.model, prefix=self.scene.hand.prefix)
@@ -213,7 +265,7 @@ class TrialRunner:
     def shake(self, grasp: Grasp, trials: int = 10, seed: int = 0, nthread: int | None = None,
               with_closed: bool = True) -> ShakeResult:
         start = time.perf_counter()
-        model, hand, palm = self._grasp_model(grasp)
+        model, hand, palm = self.grasp_model(grasp)
         prepared = [self.prepare(grasp, model, hand, palm,
                                  perturbation(np.random.default_rng([seed, i]), self.config))
                     for i in range(trials)]
@@ -256,5 +308,4 @@ def close_grasp(grasp: Grasp, config: ShakeConfig | None = None) -> ClosedGrasp 
     config = config or ShakeConfig()
     check_grasp(grasp)
     runner = TrialRunner(shake_scene(grasp.object, config.scene), config)
-    model, hand, palm = runner._grasp_model(grasp)
-    return runner.close(grasp, runner.prepare(grasp, model, hand, palm, None))
+    return runner.close(grasp, runner.nominal_trial(grasp))

@@ -119,11 +119,6 @@ class ShakeScene:
 def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
     """The scene as a dm_control MJCF model (not compiled)."""
     arena = mjcf.RootElement(model=f"shake_{obj.name}")
-    arena.option.timestep = settings.timestep
-    arena.option.impratio = settings.impratio
-    arena.option.integrator = settings.integrator
-    arena.option.cone = settings.cone
-    arena.option.noslip_iterations = settings.noslip_iterations
     arena.visual.__getattr__("global").offwidth = 1280
     arena.visual.__getattr__("global").offheight = 960
     arena.worldbody.add("light", name="top", pos=[0, 0, 1.5], dir=[0, 0, -1], directional=True)
@@ -140,6 +135,12 @@ def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
     mount = arena.worldbody.add("site", name="hand_mount", pos=[0, 0, 0.5])
     hand_mjcf = mjcf.from_path(str(BARRETT_XML))
     mount.attach(hand_mjcf)
+    # after attaching: the hand's <option> merged into the arena's, the settings override it
+    arena.option.timestep = settings.timestep
+    arena.option.impratio = settings.impratio
+    arena.option.integrator = settings.integrator
+    arena.option.cone = settings.cone
+    arena.option.noslip_iterations = settings.noslip_iterations
 
     body = obj_mjcf.find("body", obj.name)
     palm = hand_mjcf.find("body", "palm")

@@ -1,0 +1,65 @@
+"""``graspsim shake``: run perturbed grasp-and-shake trials of one grasp."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tomllib
+from pathlib import Path
+
+from graspsim.cli.common import add_grasp_arguments, grasp_from_args
+from graspsim.errors import ConfigError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "shake", help="grasp, lift and shake an object: trials, success rate, label",
+        description="Close the hand on the object, lift it 0.15 m and shake it (+-5 cm along x, "
+        "y, z at 2 Hz, then +-30 deg about the approach axis), in perturbed trials.")
+    add_grasp_arguments(p)
+    p.add_argument("--trials", type=int, default=10, help="number of trials (default 10)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
+    p.add_argument("--config", type=Path,
+                   help="TOML file with shake settings (a [shake] table or top-level keys)")
+    p.add_argument("--threads", type=int, default=None, help="C threads (default: all cores)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_shake)
+
+
+def load_shake_config(path: Path | None):
+    """A ShakeConfig from a TOML file (``[shake]`` table or top-level keys), or the defaults."""
+    from graspsim.sim.config import ShakeConfig
+
+    if path is None:
+        return ShakeConfig()
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such config file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from exc
+    return ShakeConfig.from_dict(data.get("shake", data))
+
+
+def cmd_shake(args: argparse.Namespace) -> int:
+    from graspsim.sim.rollout import shake
+
+    if args.trials < 1:
+        raise ConfigError("--trials must be at least 1")
+    grasp = grasp_from_args(args)
+    result = shake(grasp, trials=args.trials, seed=args.seed,
+                   config=load_shake_config(args.config), nthread=args.threads)
+    if args.json:
+        out = result.to_dict()
+        out.pop("config")
+        print(json.dumps(out))
+        return 0
+    rate = "n/a" if result.success_rate is None else f"{result.success_rate:.0%}"
+    print(f"{grasp.object} {grasp.name or '(grasp file)'}: success rate {rate} over "
+          f"{sum(t.valid for t in result.trials)} valid trials, label {result.label}, "
+          f"{result.seconds:.1f} s")
+    for i, t in enumerate(result.trials):
+        slip = ("" if t.slip_total is None else
+                f"slip {1000 * t.slip_total[0]:.1f} mm / {t.slip_total[1]:.1f} deg")
+        print(f"  trial {i}: {t.status:8s} {slip}  {t.reason}")
+    return 0

@@ -1,0 +1,101 @@
+"""Grasp-and-shake trials in the real MuJoCo: labels that make physical sense, reproducibly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graspsim.sim import (
+    Grasp,
+    SceneSettings,
+    ShakeConfig,
+    reference_grasp,
+    shake,
+    shake_scene,
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, grasp", [("soda_can", "wrap"), ("water_bottle", "wrap"),
+                                         ("cereal_box", "palm_face")])
+def test_reference_hold_grasps_hold_in_at_least_nine_of_ten_trials(name, grasp):
+    result = shake(reference_grasp(name, grasp), trials=10, seed=0)
+    assert result.statuses["unstable"] == 0 and result.statuses["invalid"] == 0
+    assert sum(t.success for t in result.trials) >= 9
+    assert result.label is True
+    held = [t for t in result.trials if t.success]
+    assert all(t.object_height_gain > 0.1 for t in held)  # really lifted ~0.15 m
+    assert all(len(t.contacts_end) >= 2 for t in held)
+    assert all(t.deepest_penetration < 0.002 for t in held)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["soda_can", "water_bottle", "cereal_box"])
+def test_fingers_closing_beside_the_object_fail_every_trial(name):
+    result = shake(reference_grasp(name, "beside"), trials=10, seed=0)
+    assert result.statuses["failure"] == 10
+    assert result.success_rate == 0.0 and result.label is False
+    assert all("not off the table" in t.reason for t in result.trials)
+
+
+@pytest.mark.slow
+def test_success_does_not_rise_with_a_tenfold_mass_nor_fall_with_doubled_friction():
+    grasp = reference_grasp("cereal_box", "palm_face")
+    rates = [shake(grasp, trials=6, seed=1, config=ShakeConfig(mass_scale=m)).success_rate
+             for m in (1.0, 10.0)]
+    assert rates[0] >= rates[1]
+    assert rates[1] < 0.5  # 4.5 kg is beyond what 15 N fingertips hold by friction
+    pinch = reference_grasp("cereal_box", "top_pinch")
+    rates = [shake(pinch, trials=6, seed=1, config=ShakeConfig(friction_scale=f)).success_rate
+             for f in (1.0, 2.0)]
+    assert rates[1] >= rates[0]
+    assert rates[1] > rates[0]  # the pinch slips at mu 0.7 and holds at 1.4
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_outcomes_and_another_seed_other_perturbations():
+    grasp = reference_grasp("soda_can", "wrap")
+    a = shake(grasp, trials=3, seed=5)
+    b = shake(grasp, trials=3, seed=5, nthread=1)  # thread count does not matter either
+    assert [t.to_dict() for t in a.trials] == [t.to_dict() for t in b.trials]
+    c = shake(grasp, trials=3, seed=6)
+    assert a.trials[0].perturbation != c.trials[0].perturbation
+
+
+@pytest.mark.slow
+def test_an_absurd_timestep_is_reported_unstable_never_success_or_failure():
+    cfg = ShakeConfig(scene=SceneSettings(timestep=0.05))
+    result = shake(reference_grasp("soda_can", "wrap"), trials=2, seed=0, config=cfg)
+    assert result.statuses["unstable"] == 2
+    assert result.success_rate is None and result.label is None
+    assert all(t.reason for t in result.trials)
+
+
+def test_a_start_pose_in_collision_is_invalid_with_the_reason():
+    low = Grasp("soda_can", (-0.043, 0.0, 0.015), (0.70710678, 0, 0.70710678, 0))
+    result = shake(low, trials=2, seed=0)
+    assert result.statuses["invalid"] == 2 and result.success_rate is None
+    assert "in collision" in result.trials[0].reason and "table" in result.trials[0].reason
+    assert result.closed is None
+
+
+@pytest.mark.slow
+def test_closed_state_of_a_wrap_has_the_fingers_on_the_can():
+    result = shake(reference_grasp("soda_can", "wrap"), trials=1, seed=0)
+    closed = result.closed
+    assert closed is not None
+    links = set(closed.contact_links)
+    assert {"f1_distal", "f2_distal", "f3_distal"} <= links | {"f1_proximal", "f2_proximal"}
+    assert np.all(closed.contact_forces >= 0) and closed.contact_forces.sum() > 10.0
+    # normals point from the hand into the can: towards its axis
+    scene = shake_scene("soda_can")
+    axis = scene.object_pose[:2, 3]
+    radial = closed.contact_points[:, :2] - axis
+    inward = -np.einsum("ij,ij->i", radial, closed.contact_normals[:, :2])
+    assert np.mean(inward > 0) > 0.8
+    assert 0.5 < closed.proximal.min() and closed.proximal.max() < 2.44
+
+
+def test_scene_is_compiled_once_and_reused():
+    assert shake_scene("soda_can") is shake_scene("soda_can")
+    assert shake_scene("soda_can") is not shake_scene("soda_can", SceneSettings(impratio=10.0))
