@@ -22,7 +22,8 @@ class ClosedGrasp:
     fingertips : (3, 3) world positions of the F1, F2, F3 tips;
     contact_points : (k, 3) world; contact_normals : (k, 3) unit, from the hand into the object
     (the direction the hand pushes); contact_forces : (k,) normal force, N; contact_links :
-    (k,) the hand body of each contact ("palm", "f1_distal", ...).
+    (k,) the hand body of each contact ("palm", "f1_distal", ...); table_links : hand bodies
+    touching the table.
     """
 
     grasp: Grasp
@@ -36,6 +37,7 @@ class ClosedGrasp:
     contact_normals: np.ndarray
     contact_forces: np.ndarray
     contact_links: tuple[str, ...]
+    table_links: tuple[str, ...] = ()
 
     @property
     def object(self) -> str:
@@ -55,6 +57,7 @@ class ClosedGrasp:
             "proximal": self.proximal.tolist(),
             "distal": self.distal.tolist(),
             "fingertips": self.fingertips.tolist(),
+            "table_links": list(self.table_links),
             "contacts": [
                 {"link": link, "point": p.tolist(), "normal": n.tolist(), "force": float(f)}
                 for link, p, n, f in zip(self.contact_links, self.contact_points,
@@ -68,12 +71,16 @@ def closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
     """Read the closed grasp from ``data`` (after mj_forward) of a shake scene's model copy."""
     hand_geoms = set(int(g) for g in hand.geom_ids)
     obj_geoms = set(int(g) for g in scene.object_geoms)
-    points, normals, forces, links = [], [], [], []
+    points, normals, forces, links, table = [], [], [], [], set()
     wrench = np.zeros(6)
     prefix = hand.prefix
     for i in range(data.ncon):
         c = data.contact[i]
         g1, g2 = int(c.geom[0]), int(c.geom[1])
+        if scene.table_geom in (g1, g2) and (g1 in hand_geoms or g2 in hand_geoms):
+            hg = g1 if g1 in hand_geoms else g2
+            table.add(model.body(int(model.geom_bodyid[hg])).name[len(prefix):])
+            continue
         if g1 in hand_geoms and g2 in obj_geoms:
             sign, hg = 1.0, g1
         elif g2 in hand_geoms and g1 in obj_geoms:
@@ -96,4 +103,5 @@ def closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
         contact_points=np.asarray(points).reshape(-1, 3),
         contact_normals=np.asarray(normals).reshape(-1, 3),
         contact_forces=np.asarray(forces), contact_links=tuple(links),
+        table_links=tuple(sorted(table)),
     )

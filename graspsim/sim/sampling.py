@@ -1,0 +1,314 @@
+"""Plausible grasps, as a person would pick them, sampled around an object resting on the table.
+
+A candidate (:func:`propose`):
+
+1. an approach direction from the part of the view sphere a hand reaches without passing through
+   the table: elevations from ``min_elevation`` (0: horizontal) to ``max_elevation`` (90:
+   straight down), uniform in area;
+2. an aim point near the object's principal axis: the centre of mass plus an offset along the
+   axis (``axis_offset`` of its length either way) and a little jitter across it;
+3. a roll of the hand about the approach axis: half the time the fingers curl around the principal
+   axis (the F1-F2 line along it, as for a wrap), the rest uniform;
+4. a spread from the Barrett's usual pre-shapes: parallel fingers (0, wraps), about 60 degrees
+   (three fingers 120 degrees apart), opposed F1-F2 (90 degrees), or anything in between; and,
+   with probability ``curl_probability``, fingers pre-curled to a closure drawn from
+   ``curl_range`` (rad), so that fingertips lead the approach (what a person does to pinch a
+   flat object off a table);
+5. approach to contact: the open hand moves along the approach line until any link touches the
+   object or the table (GraspIt!'s approach), found by bisection to 0.5 mm, then stops
+   ``standoff`` short of it.
+
+A candidate whose fingers, closed kinematically as GraspIt!'s autoGrasp closes them, reach the
+object with fewer than two fingers is dropped at once. The others are closed dynamically, as a
+shake trial closes the hand, and kept (:meth:`GraspSampler.sample`) when the hand then touches
+the object with at least two fingers and does not hit the table: no palm, knuckle or proximal
+link touches it (a fingertip link may rest on it, as a person's fingertips do when they pinch a
+CD case). Every choice comes from the ``numpy.random.Generator`` passed in, so the same
+seed gives the same grasps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from graspsim.errors import ConfigError, GraspsimError
+from graspsim.sim.closed import ClosedGrasp
+from graspsim.sim.grasp import Grasp
+from graspsim.sim.rollout import TrialRunner
+
+FINGERS = ("f1", "f2", "f3")
+
+
+@dataclasses.dataclass(frozen=True)
+class SamplerConfig:
+    """Parameters of the plausible-grasp sampler (angles in degrees, lengths in metres).
+
+    preshapes : spreads (deg) of the usual pre-shapes and the probability of each; the remaining
+        probability draws a spread uniformly in [0, max(preshapes)].
+    """
+
+    min_elevation: float = 0.0
+    max_elevation: float = 90.0
+    axis_offset: float = 0.3
+    aim_jitter: float = 0.1
+    aligned_roll: float = 0.5
+    roll_jitter: float = 15.0
+    preshapes: tuple[tuple[float, float], ...] = ((0.0, 0.35), (60.0, 0.3), (90.0, 0.15))
+    spread_jitter: float = 5.0
+    curl_probability: float = 0.4
+    curl_range: tuple[float, float] = (0.3, 1.2)
+    standoff: float = 0.005
+    min_fingers: int = 2
+    max_attempts: int = 3000
+
+    def __post_init__(self):
+        total = sum(p for _, p in self.preshapes)
+        if not 0 <= total <= 1 or any(not 0 <= s <= 180 for s, _ in self.preshapes):
+            raise ConfigError("sampler preshapes must be [spread deg 0..180, probability] pairs "
+                              "whose probabilities sum to at most 1")
+        if not 0 <= self.min_elevation <= self.max_elevation <= 90:
+            raise ConfigError("sampler elevations must satisfy 0 <= min_elevation <= "
+                              "max_elevation <= 90 (approaching from below the table is not "
+                              "possible)")
+        if not (0 <= self.curl_probability <= 1
+                and 0 <= self.curl_range[0] <= self.curl_range[1] <= 2.4):
+            raise ConfigError("sampler curl_probability must lie in 0..1 and curl_range be "
+                              "[low, high] rad within 0..2.4")
+        if self.max_attempts < 1 or not 1 <= self.min_fingers <= 3:
+            raise ConfigError("sampler max_attempts must be >= 1 and min_fingers 1..3")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SamplerConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown sampler setting(s) {unknown}: known are {sorted(known)}")
+        data = dict(data)
+        if "curl_range" in data:
+            data["curl_range"] = tuple(float(v) for v in data["curl_range"])
+        if "preshapes" in data:
+            try:
+                data["preshapes"] = tuple((float(s), float(p)) for s, p in data["preshapes"])
+            except (TypeError, ValueError) as exc:
+                raise ConfigError("sampler preshapes must be a list of [spread_deg, "
+                                  "probability] pairs") from exc
+        try:
+            return cls(**data)
+        except TypeError as exc:
+            raise ConfigError(f"bad sampler setting: {exc}") from exc
+
+    def to_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["preshapes"] = [list(p) for p in self.preshapes]
+        out["curl_range"] = list(self.curl_range)
+        return out
+
+
+class SamplingError(GraspsimError, RuntimeError):
+    """No acceptable grasp was found within the attempt budget."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SampledGrasp:
+    """An accepted grasp, its closed state and how many candidates it took."""
+
+    grasp: Grasp
+    closed: ClosedGrasp
+    attempts: int
+    fingers: tuple[str, ...]
+
+
+def _frame(approach: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
+    """(3, 3) palm orientation with z = approach and x as close to ``x_hint`` as allowed."""
+    z = approach / np.linalg.norm(approach)
+    x = x_hint - np.dot(x_hint, z) * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [1.0, 0.0, 0.0])
+        if np.linalg.norm(x) < 1e-6:
+            x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+class GraspSampler:
+    """Samples plausible grasps of one object with one shake runner (scene and protocol)."""
+
+    def __init__(self, runner: TrialRunner, config: SamplerConfig | None = None):
+        self.runner = runner
+        self.config = config or SamplerConfig()
+        self.scene = runner.scene
+        self.model = self.scene.model_copy()
+        from graspsim.assets.hand import BarrettHand
+
+        self.hand = BarrettHand(self.model, prefix=self.scene.hand.prefix)
+        self.data = mujoco.MjData(self.model)
+        self.hand_geoms = set(int(g) for g in self.hand.geom_ids)
+        self.object_geoms = set(int(g) for g in self.scene.object_geoms)
+        #: hand geom id -> finger index, for the finger links (knuckles and the palm excluded)
+        self.finger_of_geom = {}
+        for g in self.hand.geom_ids:
+            body = self.model.body(int(self.model.geom_bodyid[g])).name[len(self.hand.prefix):]
+            if body.endswith(("_proximal", "_distal")):
+                self.finger_of_geom[int(g)] = FINGERS.index(body[:2])
+        self.distal_geoms = {g for g in self.finger_of_geom
+                             if self.model.body(int(self.model.geom_bodyid[g])).name
+                             .endswith("_distal")}
+        obj = self.scene.object
+        rest = self.scene.object_pose
+        self.com = rest[:3, :3] @ obj.com + rest[:3, 3]
+        self.axes = obj.principal_axes @ rest[:3, :3].T  # rows, world frame
+        self.extents = obj.principal_extents
+
+    # -- one candidate ------------------------------------------------------------------------
+
+    def _spread(self, rng: np.random.Generator) -> float:
+        cfg = self.config
+        u = rng.uniform()
+        for spread, prob in cfg.preshapes:
+            if u < prob:
+                jitter = rng.normal(0.0, cfg.spread_jitter)
+                return float(np.deg2rad(np.clip(spread + jitter, 0.0, 180.0)))
+            u -= prob
+        top = max((s for s, _ in cfg.preshapes), default=90.0)
+        return float(np.deg2rad(rng.uniform(0.0, top)))
+
+    def propose(self, rng: np.random.Generator) -> tuple[np.ndarray, float, float] | None:
+        """One candidate's palm pose (4, 4 world), spread (rad) and finger pre-curl (rad),
+        approached to contact; None when the approach line touches nothing."""
+        cfg = self.config
+        lo, hi = np.sin(np.deg2rad([cfg.min_elevation, cfg.max_elevation]))
+        down = rng.uniform(lo, hi)  # sine of the elevation: area-uniform on the sphere band
+        azimuth = rng.uniform(0.0, 2.0 * np.pi)
+        horizontal = np.sqrt(max(0.0, 1.0 - down * down))
+        approach = np.array([horizontal * np.cos(azimuth), horizontal * np.sin(azimuth), -down])
+        e1 = self.axes[0]
+        aim = self.com + rng.uniform(-cfg.axis_offset, cfg.axis_offset) * self.extents[0] * e1
+        jitter = rng.normal(0.0, cfg.aim_jitter * self.extents[1:].mean(), size=3)
+        aim = aim + jitter - np.dot(jitter, e1) * e1
+        if rng.uniform() < cfg.aligned_roll:
+            rot = _frame(approach, e1)
+            roll = np.deg2rad(rng.normal(0.0, cfg.roll_jitter))
+        else:
+            rot = _frame(approach, np.array([1.0, 0.0, 0.0]))
+            roll = rng.uniform(0.0, 2.0 * np.pi)
+        c, s = np.cos(roll), np.sin(roll)
+        rot = rot @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        spread = self._spread(rng)
+        curl = float(rng.uniform(*cfg.curl_range)) if rng.uniform() < cfg.curl_probability \
+            else 0.0
+        distance = self._approach_to_contact(rot, aim, approach, spread, curl)
+        if distance is None:
+            return None
+        pose = np.eye(4)
+        pose[:3, :3] = rot
+        pose[:3, 3] = aim - (distance + cfg.standoff) * approach
+        return pose, spread, curl
+
+    def _place(self, pose: np.ndarray, spread: float, closure: np.ndarray) -> None:
+        """Put the hand (kinematically) at palm ``pose`` with ``spread`` and per-finger
+        ``closure`` (3,) rad (distal at a third), and detect its contacts."""
+        self.hand.set_mount(pose)
+        d = self.data
+        d.qpos[:] = self.model.qpos0
+        d.qpos[self.hand.spread_qpos_ids] = spread
+        d.qpos[self.hand.proximal_qpos_ids] = closure
+        d.qpos[self.hand.distal_qpos_ids] = closure / 3.0
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+
+    def _hand_contacts(self):
+        """(hand geom, other geom) pairs of the current penetrating contacts."""
+        d = self.data
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom[i, 0]), int(d.contact.geom[i, 1])
+            if ((g1 in self.hand_geoms) != (g2 in self.hand_geoms)) and d.contact.dist[i] < 0:
+                yield (g1, g2) if g1 in self.hand_geoms else (g2, g1)
+
+    def _touches(self, rot: np.ndarray, position: np.ndarray, spread: float,
+                 curl: float) -> bool:
+        """Does the pre-shaped hand at this palm pose touch the object or the table?"""
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rot, position
+        self._place(pose, spread, np.full(3, curl))
+        return any(True for _ in self._hand_contacts())
+
+    def fingers_reaching(self, pose: np.ndarray, spread: float, curl: float,
+                         step: float = 0.04) -> tuple[str, ...]:
+        """GraspIt!'s autoGrasp, kinematically: close every finger in ``step`` rad increments;
+        a finger stops at its first contact, except a fingertip on the table, which slides on as
+        the real finger's breakaway lets it. Returns the fingers whose first contact is the
+        object (a cheap filter before the dynamic closing)."""
+        closure = np.full(3, curl)
+        moving = [True, True, True]
+        reached = []
+        finger_of = self.finger_of_geom
+        while any(moving):
+            closure = np.where(moving, np.minimum(closure + step, 2.44), closure)
+            self._place(pose, spread, closure)
+            for hand_geom, other in self._hand_contacts():
+                f = finger_of.get(hand_geom)
+                if f is None or not moving[f]:
+                    continue
+                if other not in self.object_geoms and hand_geom in self.distal_geoms:
+                    continue  # a fingertip on the table slides on (the breakaway bends it)
+                moving[f] = False
+                if other in self.object_geoms:
+                    reached.append(FINGERS[f])
+            for f in range(3):
+                if closure[f] >= 2.44:
+                    moving[f] = False
+        return tuple(sorted(reached))
+
+    def _approach_to_contact(self, rot, aim, approach, spread, curl, tol: float = 5e-4):
+        """Largest distance back from ``aim`` along the approach at which the open hand first
+        touches something, by bisection; None if it touches nothing down to the aim point."""
+        far = float(np.linalg.norm(self.extents)) + 0.35
+        if self._touches(rot, aim - far * approach, spread, curl):
+            return None  # touching even from far away (the table, for a low approach)
+        if not self._touches(rot, aim, spread, curl):
+            return None
+        lo, hi = 0.0, far  # touching at lo, free at hi
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            if self._touches(rot, aim - mid * approach, spread, curl):
+                lo = mid
+            else:
+                hi = mid
+        return hi
+
+    # -- accepted grasps ------------------------------------------------------------------------
+
+    def accept(self, closed: ClosedGrasp | None) -> tuple[str, ...] | None:
+        """The fingers touching the object if the closed grasp is acceptable, else None."""
+        if closed is None or any(not link.endswith("_distal") for link in closed.table_links):
+            return None
+        fingers = tuple(f for f in FINGERS if any(link.startswith(f) for link in
+                                                  closed.contact_links))
+        return fingers if len(fingers) >= self.config.min_fingers else None
+
+    def sample(self, rng: np.random.Generator, name: str = "") -> SampledGrasp:
+        """Propose candidates until one is accepted (at most ``max_attempts``)."""
+        obj = self.scene.object
+        inv = np.linalg.inv(self.scene.object_pose)
+        for attempt in range(1, self.config.max_attempts + 1):
+            proposal = self.propose(rng)
+            if proposal is None:
+                continue
+            pose, spread, curl = proposal
+            if len(self.fingers_reaching(pose, spread, curl)) < self.config.min_fingers:
+                continue
+            grasp = Grasp.from_pose(obj.name, inv @ pose, spread=spread, preshape=(curl,) * 3,
+                                    name=name)
+            trial = self.runner.nominal_trial(grasp)
+            if trial.invalid:
+                continue
+            closed = self.runner.close(grasp, trial)
+            fingers = self.accept(closed)
+            if fingers is not None:
+                return SampledGrasp(grasp, closed, attempt, fingers)
+        raise SamplingError(
+            f"no acceptable grasp of {obj.name} in {self.config.max_attempts} candidates: raise "
+            "[sampler] max_attempts or widen the elevations and offsets")
