@@ -27,6 +27,7 @@ _LAZY = {
     "close_grasp": "graspsim.sim",
     "reference_grasp": "graspsim.sim",
     "reference_grasps": "graspsim.sim",
+    "score": "graspsim.scoring",
 }
 
 

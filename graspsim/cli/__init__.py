@@ -19,6 +19,7 @@ from graspsim.errors import GraspsimError
 COMMAND_MODULES = (
     "graspsim.cli.objects",
     "graspsim.cli.shake",
+    "graspsim.cli.score",
     "graspsim.cli.hand",
     "graspsim.cli.evaluate",
     "graspsim.cli.render",

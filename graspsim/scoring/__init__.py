@@ -2,9 +2,28 @@
 
 Array-level and MuJoCo-free: ``quality`` (cones, wrench spaces, epsilon, volume), ``energy``
 (GraspIt!'s four planner energies) and ``metrics`` (the eleven metrics of the thesis' Table 3.1).
-Inputs are SI (metres, radians); see each module's docstring for conventions.
+Integration with the objects, the hand and the simulator: ``distance`` (virtual contact -> object
+surface: a cached signed-distance grid and exact mesh queries), ``batch`` (energies of n hand
+states from the numpy kinematics, no rollouts) and ``score`` (``graspsim.score``: close the hand,
+then energies, epsilon, volume and the eleven metrics). Inputs are SI (metres, radians); see each
+module's docstring for conventions.
 """
 
+from graspsim.scoring.batch import (
+    BATCH_ENERGIES,
+    ScoringError,
+    VirtualContactState,
+    batch_energies,
+    virtual_contact_state,
+)
+from graspsim.scoring.distance import (
+    MeshDistance,
+    SignedDistanceGrid,
+    SurfaceDistance,
+    SurfaceQuery,
+    closest_points_on_triangles,
+    object_surface,
+)
 from graspsim.scoring.energy import (
     autograsp_quality_energy,
     contact_energy,
@@ -42,11 +61,19 @@ from graspsim.scoring.quality import (
     tangent_basis,
     wrench_space_quality,
 )
+from graspsim.scoring.score import (
+    GraspNotClosedError,
+    GraspScore,
+    score,
+    score_closed,
+)
 
 __all__ = [
+    "BATCH_ENERGIES",
     "NO_FORCE_CLOSURE",
-    "WrenchSpaceQuality",
     "autograsp_quality_energy",
+    "batch_energies",
+    "closest_points_on_triangles",
     "contact_energy",
     "contact_energy_terms",
     "contact_offsets",
@@ -62,17 +89,30 @@ __all__ = [
     "grasp_quality",
     "grasp_volume",
     "grasp_wrench_space",
+    "GraspNotClosedError",
+    "GraspScore",
     "guided_potential_quality_energy",
     "l1_wrench_space",
     "linf_wrench_space",
     "max_radius",
+    "MeshDistance",
+    "object_surface",
     "parallel_symmetry",
     "perpendicular_symmetry",
     "potential_quality_energy",
     "potential_quality_scale",
+    "score",
+    "score_closed",
+    "ScoringError",
+    "SignedDistanceGrid",
     "skewness",
+    "SurfaceDistance",
+    "SurfaceQuery",
     "tangent_basis",
+    "virtual_contact_state",
+    "VirtualContactState",
     "volume_enclosed",
     "wrench_space_quality",
     "wrench_volume_metric",
+    "WrenchSpaceQuality",
 ]
