@@ -14,6 +14,7 @@ from graspsim.scoring.batch import (
     ScoringError,
     VirtualContactState,
     batch_energies,
+    sample_hand_states,
     virtual_contact_state,
 )
 from graspsim.scoring.distance import (
@@ -101,6 +102,7 @@ __all__ = [
     "perpendicular_symmetry",
     "potential_quality_energy",
     "potential_quality_scale",
+    "sample_hand_states",
     "score",
     "score_closed",
     "ScoringError",
