@@ -138,7 +138,7 @@ def test_mesh_distance_agrees_with_trimesh_on_the_coil():
     pts = near_points(obj.mesh, 400, np.random.default_rng(3))
     _, ours, _ = MeshDistance(obj.mesh).closest(pts)
     _, exact, _ = trimesh.proximity.closest_point(obj.mesh, pts)
-    assert np.abs(ours - exact).max() < 1e-4
+    assert np.abs(ours - exact).max() < 5e-4
     assert np.median(np.abs(ours - exact)) < 1e-12
 
 

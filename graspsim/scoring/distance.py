@@ -6,11 +6,12 @@ Two methods, one answer:
     Closest points on the triangle mesh itself. Surface samples (a barycentric lattice of every
     triangle, at most 2 mm apart, and a 8 mm one for far queries) in a k-d tree give each query a
     few candidate triangles; the exact point-triangle closest point (Ericson's regions,
-    vectorised) over those candidates gives the answer. It can miss the true closest triangle
-    only when none of its samples is among the query's k nearest, which costs at most the sample
-    spacing and, measured against ``trimesh.proximity.closest_point`` on random points around
-    the nine objects, stays below 0.1 mm (most queries agree to 1e-12 m). 5 to 250 times faster
-    than trimesh's per-point search, still microseconds per point.
+    vectorised) over those candidates gives the answer. It misses the true closest triangle
+    only when none of that triangle's samples is among the query's k nearest. Against
+    ``trimesh.proximity.closest_point`` on 3,000 random points within 60 mm of each of the nine
+    objects, 99 to 100% of the distances agree to 1e-12 m and the rest are off by at most
+    0.33 mm; at 5,500 (pitcher) to 77,000 (cereal box) points per second it is 1.5 to 36 times
+    faster than trimesh's per-point search, but far slower than the grid.
 ``SignedDistanceGrid``
     The signed distance (negative inside) sampled on a regular grid from ``MeshDistance`` at the
     nodes, the sign from ray parity; a query is a trilinear interpolation of the value and its
