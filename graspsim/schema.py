@@ -32,10 +32,12 @@ ENERGY_NAMES: tuple[str, ...] = (
 #: Dataset column of each energy.
 ENERGY_COLUMNS: tuple[str, ...] = tuple(f"energy_{name}" for name in ENERGY_NAMES)
 
-#: The surrogate label's column: GraspIt!'s planner energy, "Contacts AND Quality"
-#: (friction cones scaled by distance when they give force closure, else the contact energy),
-#: the one that fits the thesis' thresholds of 20, 30 and 40.
-SURROGATE_COLUMN = "energy_guided_potential_quality"
+#: The surrogate label's column: GraspIt!'s contact energy ("Hand Contacts", the planner's
+#: default), mm-scaled and spread over tens, the scale the thesis' thresholds of 20, 30 and 40
+#: fit. The guided potential-quality energy is negative (-epsilon) at every force closure, so
+#: those thresholds would call every force-closure grasp a success, the top pinch of a tall box
+#: that slips out included; it stays in the dataset for ``--surrogate`` to choose.
+SURROGATE_COLUMN = "energy_contact"
 
 #: The ground truth's column: fraction of valid shake trials that held, 0..1.
 TRUTH_COLUMN = "success_rate"

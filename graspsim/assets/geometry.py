@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Sideways offset (m) of every ray, in x and y, irrational-looking so that no mesh built from
+#: round numbers has an edge through it; z unchanged.
+RAY_NUDGE = np.array([3.1415926e-10, 2.7182818e-10, 0.0])
+
 
 def inside_mesh(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray,
                 cells: int = 64) -> np.ndarray:
@@ -17,12 +21,15 @@ def inside_mesh(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray,
     vertices : (v, 3) float, metres; faces : (f, 3) int; points : (n, 3) float, metres.
     Counts crossings of the ray from each point towards +z (odd = inside). Triangles are binned by
     their xy bounding boxes into a ``cells`` x ``cells`` grid so that each point is tested only
-    against the triangles over it. Meant for sampled points: a ray that passes exactly through a
-    vertex or an edge (a point on a lathe's axis, say) can be miscounted, a measure-zero event
-    for random samples; for a single chosen point use trimesh.proximity.signed_distance.
+    against the triangles over it. A ray through a vertex or along an edge would be miscounted,
+    so every ray is moved sideways by :data:`RAY_NUDGE` (under a nanometre): points that regular
+    geometry puts exactly on an edge's projection (a lathe's axis, a grid) are then counted right;
+    only points within a nanometre of the surface may be classified either way.
     """
     tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]  # (f, 3, 3)
-    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    # symbolic-perturbation stand-in: nudge the rays off exact vertices and edges (a point on a
+    # lathe's axis, a regular grid aligned with a mesh's edges) by a fixed sub-nanometre offset
+    points = np.asarray(points, dtype=float).reshape(-1, 3) + RAY_NUDGE
     lo = tri[..., :2].min(axis=(0, 1))
     size = np.maximum(tri[..., :2].max(axis=(0, 1)) - lo, 1e-12)
 

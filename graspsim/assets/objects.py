@@ -11,6 +11,8 @@ One folder per object, in the MuJoCo Menagerie manner::
       scene.xml             the object resting on a floor, for the viewer
       README.md             the derivation log
       grasps.json           reference grasps, chosen by people (kept across rebuilds)
+      sdf.npz               distance grids for scoring (graspsim.scoring.distance; kept across
+                            rebuilds, keyed by the mesh's digest so a changed mesh rebuilds them)
 
 The nine thesis objects live in the repository's ``objects/``; user meshes built with
 ``graspsim objects build PATH --mass KG`` go to :func:`graspsim.paths.user_objects_dir`.
@@ -54,7 +56,7 @@ MAX_EXTENT_M = 2.0
 #: Smallest volume (m^3) accepted: 1 cm^3.
 MIN_VOLUME_M3 = 1e-6
 #: Files of an object folder written by people, not by the build, kept across rebuilds.
-PRESERVED_FILES = ("grasps.json",)
+PRESERVED_FILES = ("grasps.json", "sdf.npz")
 VERTEX_DECIMALS = 7  # vertices rounded to 0.1 micron, so the mesh (and its hash) is reproducible
 
 
