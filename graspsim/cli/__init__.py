@@ -21,6 +21,8 @@ COMMAND_MODULES = (
     "graspsim.cli.shake",
     "graspsim.cli.score",
     "graspsim.cli.hand",
+    "graspsim.cli.generate",
+    "graspsim.cli.export",
     "graspsim.cli.evaluate",
     "graspsim.cli.render",
 )

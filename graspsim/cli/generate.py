@@ -1,0 +1,66 @@
+"""``graspsim generate``: a dataset of plausible grasps, scored and shaken, as resumable Parquet."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from graspsim.errors import ConfigError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "generate", help="generate a grasp dataset (sample, score, shake) into a Parquet folder",
+        description="Sample plausible grasps of each object of the config, score them (eleven "
+        "metrics, GraspIt! energies) and shake them (perturbed trials, success rate, label), on "
+        "local worker processes or a Dask cluster. Results are saved as they arrive: run the "
+        "same command again after an interruption (even kill -9) to resume.")
+    p.add_argument("--config", type=Path, required=True,
+                   help="TOML config, e.g. experiments/thesis.toml or experiments/quick.toml")
+    p.add_argument("--out", type=Path, required=True, help="dataset folder (created or resumed)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on an existing Dask cluster (dask scheduler / dask worker) instead")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete a dataset of another config in --out instead of refusing")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.set_defaults(func=cmd_generate)
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    from graspsim.data import generate, load_config
+    from graspsim.data.progress import format_summary
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise ConfigError("--workers is for the local pool; with --scheduler the cluster's "
+                          "workers run the grasps (start them with 'dask worker ... "
+                          "--nworkers N')")
+    config = load_config(args.config)
+    try:
+        result = generate(config, args.out, workers=args.workers, scheduler=args.scheduler,
+                          overwrite=args.overwrite, config_source=str(args.config),
+                          progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"graspsim: interrupted; the grasps done are saved in {args.out}: run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    errors = result.summary["total"]["error"]
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(f"{args.out}: {result.summary['total']['grasps']}/{result.total} grasps "
+              f"({result.new} new, {result.resumed} resumed) in {result.seconds:.1f} s on a "
+              f"{result.executor}")
+        print(format_summary(result.summary))
+    if errors:
+        print(f"graspsim: {errors} grasp(s) failed with an error: see the 'reason' column of "
+              f"{args.out}/_rejected.arrow (graspsim export {args.out} --csv FILE --all)",
+              file=sys.stderr)
+        return 1
+    return 0

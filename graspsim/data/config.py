@@ -1,0 +1,223 @@
+"""The generation job's configuration: one TOML file, three tables, every key checked.
+
+::
+
+    [dataset]                 # DatasetSettings
+    name = "thesis"
+    objects = ["soda_can", ...]
+    grasps_per_object = 58
+    trials = 10
+    seed = 0
+
+    [sampler]                 # graspsim.sim.sampling.SamplerConfig (all optional)
+    [shake]                   # graspsim.sim.ShakeConfig (all optional)
+    [shake.scene]             # graspsim.sim.SceneSettings (all optional)
+
+Only ``[dataset] objects`` is required. An unknown table or key, a value of the wrong type, an
+unknown object name, ``grasps_per_object < 1`` or ``trials < 1`` raise
+:class:`graspsim.errors.ConfigError` naming the key (``[dataset] trials: ...``).
+
+The *resolved* configuration (every default filled in, :meth:`GenerateConfig.to_dict`) is what
+the dataset's manifest stores and what :attr:`GenerateConfig.hash` (SHA-256 of its canonical
+JSON) identifies: two files that spell the same settings differently have the same hash.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import numbers
+import tomllib
+from pathlib import Path
+
+from graspsim.errors import ConfigError
+from graspsim.sim.config import ShakeConfig
+from graspsim.sim.sampling import SamplerConfig
+from graspsim.sim.scene import SceneSettings
+
+TABLES = ("dataset", "sampler", "shake")
+
+
+@dataclasses.dataclass(frozen=True)
+class DatasetSettings:
+    """What to generate.
+
+    name : a label for people (stored in the manifest).
+    objects : object names (built-in or built user objects), in dataset order.
+    grasps_per_object : grasps sampled per object (>= 1; the thesis: 58, 522 in all).
+    trials : shake trials per grasp (>= 1; the thesis: 10).
+    seed : the dataset seed (>= 0); every grasp's and trial's randomness derives from it
+        (see :mod:`graspsim.data.jobs`).
+    """
+
+    objects: tuple[str, ...]
+    name: str = "dataset"
+    grasps_per_object: int = 58
+    trials: int = 10
+    seed: int = 0
+
+    def __post_init__(self):
+        where = "[dataset]"
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"{where} name: expected a non-empty string, got {self.name!r}")
+        objects = self.objects
+        if isinstance(objects, str) or not isinstance(objects, list | tuple) or not objects \
+                or not all(isinstance(o, str) and o for o in objects):
+            raise ConfigError(f"{where} objects: expected a non-empty list of object names, got "
+                              f"{objects!r}")
+        if len(set(objects)) != len(objects):
+            raise ConfigError(f"{where} objects: names repeat in {list(objects)}")
+        from graspsim.objects import builtin_names, user_names
+
+        known = builtin_names() + [n for n in user_names() if n not in builtin_names()]
+        unknown = [o for o in objects if o not in known]
+        if unknown:
+            raise ConfigError(f"{where} objects: unknown object(s) {unknown}; known objects are "
+                              f"{known} (build your own with 'graspsim objects build')")
+        object.__setattr__(self, "objects", tuple(objects))
+        for key in ("grasps_per_object", "trials"):
+            _integer(f"{where} {key}", getattr(self, key), 1)
+        _integer(f"{where} seed", self.seed, 0)
+
+
+@dataclasses.dataclass(frozen=True)
+class GenerateConfig:
+    """The whole job: what to generate, how to sample grasps, how to shake them."""
+
+    dataset: DatasetSettings
+    sampler: SamplerConfig = SamplerConfig()
+    shake: ShakeConfig = ShakeConfig()
+
+    def to_dict(self) -> dict:
+        """JSON-ready, every default filled in (the manifest's ``config``)."""
+        return {
+            "dataset": {**dataclasses.asdict(self.dataset),
+                        "objects": list(self.dataset.objects)},
+            "sampler": self.sampler.to_dict(),
+            "shake": _plain(self.shake.to_dict()),
+        }
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 (hex) of the canonical JSON of :meth:`to_dict`."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
+    def n_tasks(self) -> int:
+        return len(self.dataset.objects) * self.dataset.grasps_per_object
+
+    def replace_dataset(self, **changes) -> GenerateConfig:
+        """A copy with some [dataset] settings changed (checked again)."""
+        return dataclasses.replace(self, dataset=dataclasses.replace(self.dataset, **changes))
+
+    @classmethod
+    def from_dict(cls, document: dict, where: str = "config") -> GenerateConfig:
+        """From a parsed TOML document (or :meth:`to_dict`'s output)."""
+        if not isinstance(document, dict):
+            raise ConfigError(f"{where}: expected tables {list(TABLES)}")
+        unknown = sorted(set(document) - set(TABLES))
+        if unknown:
+            raise ConfigError(f"{where}: unknown table(s) or key(s) {unknown}; known tables are "
+                              f"{[f'[{t}]' for t in TABLES]}")
+        tables = {}
+        for name in TABLES:
+            table = document.get(name, {})
+            if not isinstance(table, dict):
+                raise ConfigError(f"{where}: '{name}' must be a table ([{name}])")
+            tables[name] = table
+        if "dataset" not in document:
+            raise ConfigError(f"{where}: missing the [dataset] table (at least: objects = [...])")
+        dataset = tables["dataset"]
+        _known_keys("[dataset]", DatasetSettings, dataset)
+        if "objects" not in dataset:
+            raise ConfigError("[dataset] objects: missing; list the objects to grasp, e.g. "
+                              "objects = [\"soda_can\", \"pitcher\"]")
+        dataset = DatasetSettings(**dataset)
+        sampler_table = dict(tables["sampler"])
+        _known_keys("[sampler]", SamplerConfig, sampler_table)
+        _check_types("[sampler]", SamplerConfig, sampler_table)
+        shake_table = dict(tables["shake"])
+        _known_keys("[shake]", ShakeConfig, shake_table)
+        scene = shake_table.get("scene", {})
+        if not isinstance(scene, dict):
+            raise ConfigError("[shake] scene: must be a table ([shake.scene])")
+        scene = dict(scene)
+        _known_keys("[shake.scene]", SceneSettings, scene)
+        _check_types("[shake.scene]", SceneSettings, scene)
+        shake_values = {k: v for k, v in shake_table.items() if k != "scene"}
+        _check_types("[shake]", ShakeConfig, shake_values)
+        shake_table = {**shake_values, **({"scene": scene} if "scene" in shake_table else {})}
+        try:
+            sampler = SamplerConfig.from_dict(sampler_table)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"[sampler]: {exc}") from None
+        try:
+            shake = ShakeConfig.from_dict(shake_table)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"[shake]: {exc}") from None
+        return cls(dataset, sampler, shake)
+
+
+def load_config(path: str | Path) -> GenerateConfig:
+    """Read a generation config from a TOML file (see the module docstring)."""
+    path = Path(path)
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+    return GenerateConfig.from_dict(document, where=str(path))
+
+
+# -- checks -------------------------------------------------------------------------------------
+
+
+def _known_keys(where: str, cls, table: dict) -> None:
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; known keys are {sorted(known)}")
+
+
+def _check_types(where: str, cls, table: dict) -> None:
+    """Each value has its default's type; an integer where a float is expected becomes a float
+    (in place, so that ``1`` and ``1.0`` give the same config hash)."""
+    defaults = {f.name: f.default for f in dataclasses.fields(cls)}
+    for key, value in table.items():
+        default = defaults.get(key, dataclasses.MISSING)
+        name = f"{where} {key}"
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"{name}: expected true or false, got {value!r}")
+        elif isinstance(default, int):
+            _integer(name, value)
+        elif isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ConfigError(f"{name}: expected a number, got {value!r}")
+            table[key] = float(value)
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise ConfigError(f"{name}: expected a string, got {value!r}")
+        elif isinstance(default, tuple):
+            if not isinstance(value, list | tuple):
+                raise ConfigError(f"{name}: expected a list, got {value!r}")
+
+
+def _integer(name: str, value, minimum: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"{name}: expected a whole number, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ConfigError(f"{name}: {value} is below the minimum {minimum}")
+    return int(value)
+
+
+def _plain(value):
+    """Tuples as lists, recursively (JSON-ready, and equal after a JSON round trip)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value

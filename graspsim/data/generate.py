@@ -1,0 +1,85 @@
+"""The generation job: every pending grasp of a config, on a local pool or a Dask cluster, into a
+resumable dataset directory (:mod:`graspsim.data.dataset`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+from graspsim.data.config import GenerateConfig
+from graspsim.data.dataset import DatasetStore
+from graspsim.data.jobs import DaskExecutor, LocalExecutor
+from graspsim.data.progress import Progress, summarize
+
+#: Seconds between rebuilds of the Parquet shards while the job runs.
+CHECKPOINT_SECONDS = 60.0
+
+
+@dataclasses.dataclass
+class GenerateResult:
+    """What a run did: ``summary`` (see :func:`graspsim.data.progress.summarize`) plus this run's
+    counts and wall time."""
+
+    out: Path
+    summary: dict
+    total: int
+    resumed: int
+    new: int
+    seconds: float
+    executor: str
+    complete: bool
+    warnings: list[str]
+
+    def to_dict(self) -> dict:
+        return {"out": str(self.out), "total": self.total, "resumed": self.resumed,
+                "new": self.new, "seconds": round(self.seconds, 3),
+                "grasps_per_s": round(self.new / self.seconds, 4) if self.seconds > 0 else None,
+                "executor": self.executor, "complete": self.complete,
+                "warnings": self.warnings, **self.summary}
+
+
+def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = None,
+             scheduler: str | None = None, overwrite: bool = False,
+             config_source: str | None = None, progress: bool = True,
+             stream=None, checkpoint_seconds: float = CHECKPOINT_SECONDS) -> GenerateResult:
+    """Generate (or resume) the dataset of ``config`` in ``out``.
+
+    workers : local worker processes (default: one per core); ignored with ``scheduler``.
+    scheduler : address of a Dask scheduler (``tcp://HOST:8786``) to run the grasps instead.
+    overwrite : delete a dataset of another config in ``out`` instead of refusing.
+    progress : draw the progress line on ``stream`` (default stderr).
+
+    Raises DatasetDirError (a GraspsimError) for an output directory it may not write.
+    KeyboardInterrupt stops the job after saving what is done (rerun to resume).
+    """
+    start = time.perf_counter()
+    with DatasetStore.open(out, config, overwrite=overwrite,
+                           config_source=config_source) as store:
+        pending = store.pending()
+        resumed = len(store.records)
+        bar = Progress(len(store.tasks), resumed, stream=stream, enabled=progress)
+        for warning in store.warnings:
+            bar.note(f"graspsim: warning: {warning}")
+        executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
+        description = executor.description
+        try:
+            if pending:
+                with executor:
+                    description = executor.description
+                    bar.note(f"generate: {len(pending)} grasps to do"
+                             + (f", {resumed} done before" if resumed else "")
+                             + f", on a {description}")
+                    bar.draw(force=True)
+                    for record in executor.run(pending):
+                        store.add(record)
+                        bar.update(record)
+                        store.maybe_compact(checkpoint_seconds)
+        finally:
+            bar.close()
+            summary = summarize(store.records.values(), config.dataset.objects)
+            store.finish(summary)
+        seconds = time.perf_counter() - start
+        return GenerateResult(Path(out), summary, len(store.tasks), resumed,
+                              len(store.records) - resumed, seconds, description,
+                              len(store.records) == len(store.tasks), list(store.warnings))

@@ -1,0 +1,310 @@
+"""One record per grasp: its columns, their units, and how a record is built.
+
+Every column is snake_case; its unit (``"m"``, ``"rad"``, ``"deg"``, ``"1"`` for
+dimensionless, ``""`` for text and counts) and meaning are in the Arrow field's metadata
+(``field.metadata[b"unit"]``, ``[b"description"]``). The grasp pose is in the object's frame
+(graspsim.sim.grasp); the closed state is the nominal trial's state after closing and settling,
+before the lift, which is also what the scores are computed from.
+
+Statuses (column ``status``): ``ok`` (sampled, scored, at least one valid trial: labelled),
+``unlabelled`` (no valid trial: every trial unstable or invalid; ``success_rate`` and ``label``
+null), ``unsampled`` (no acceptable grasp within ``[sampler] max_attempts``; only the identity,
+seed, attempts and reason columns are set) and ``error`` (sampling, scoring or shaking raised;
+``reason`` says which and why; the columns computed before are set).
+
+Epsilon and volume: the metric columns ``epsilon`` and ``wrench_volume`` are the thesis' metrics
+10 and 11 (``max(eps, 0)`` and the 6-D GWS volume, both 0 without force closure);
+``gws_epsilon`` is the raw Ferrari-Canny epsilon (-1 without force closure) and
+``force_closure`` whether the real contacts give it. The GWS volume is not repeated (it *is*
+``wrench_volume``).
+
+Per-trial columns (``trial_*``) are lists with one element per trial, in trial order; a slip
+that was not measured (an invalid or unstable trial, or the shake phase of a trial that failed
+at the lift) is null.
+
+Timing columns (:data:`TIMING_COLUMNS`, wall seconds) are the only ones that differ between two
+runs of the same config.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pyarrow as pa
+
+from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES
+
+STATUSES = ("ok", "unlabelled", "unsampled", "error")
+TRIAL_STATUSES = ("success", "failure", "unstable", "invalid")
+
+_F, _I, _S, _B = pa.float64(), pa.int64(), pa.string(), pa.bool_()
+_LF, _LS = pa.list_(_F), pa.list_(_S)
+
+_METRIC_UNITS = {
+    "equilateralness": "1", "grasp_volume": "cm^3", "finger_extension": "1",
+    "finger_spread": "1", "finger_limit": "1", "parallel_symmetry": "1",
+    "perpendicular_symmetry": "1", "volume_enclosed": "1", "skewness": "deg",
+    "epsilon": "1", "wrench_volume": "1",
+}
+_ENERGY_UNITS = {"energy_contact": "mm", "energy_potential_quality": "1",
+                 "energy_guided_potential_quality": "1", "energy_autograsp_quality": "1"}
+
+# name, type, unit, description; "flatten" for the CSV export: "join" (";"-joined) or "expand"
+# (one column per element, name_0, name_1, ...)
+_COLUMNS: list[tuple] = [
+    ("grasp_id", _S, "", "object name and zero-padded index, e.g. soda_can-0007"),
+    ("object", _S, "", "object name"),
+    ("index", _I, "", "grasp index within the object, 0-based"),
+    ("status", _S, "", "ok, unlabelled, unsampled or error"),
+    ("reason", _S, "", "why the status is not ok (empty for ok)"),
+    ("seed", _I, "", "the dataset seed"),
+    ("object_key", _I, "", "stable 32-bit key of the object name (seeds)"),
+    ("trial_seed", _I, "", "the grasp's shake seed; trial i uses default_rng([trial_seed, i])"),
+    ("sample_attempts", _I, "", "candidates the sampler proposed for this grasp"),
+    *[(f"position_{a}", _F, "m", f"palm origin {a}, object frame") for a in "xyz"],
+    *[(f"quaternion_{a}", _F, "1", f"palm orientation quaternion {a}, object frame")
+      for a in "wxyz"],
+    ("spread", _F, "rad", "spread of the pre-shape"),
+    *[(f"preshape_{f}", _F, "rad", f"pre-curl of {f} before closing") for f in ("f1", "f2", "f3")],
+    ("closed_spread", _F, "rad", "spread joint after closing"),
+    *[(f"closed_proximal_{f}", _F, "rad", f"{f} proximal joint after closing")
+      for f in ("f1", "f2", "f3")],
+    *[(f"closed_distal_{f}", _F, "rad", f"{f} distal joint after closing")
+      for f in ("f1", "f2", "f3")],
+    ("object_shift", _F, "m", "how far the object moved from rest while the hand closed"),
+    ("n_contacts", _I, "", "real hand-object contacts of the closed state"),
+    ("n_fingers", _I, "", "fingers touching the object"),
+    ("fingers_touching", _LS, "", "fingers touching the object (f1, f2, f3)", "join"),
+    ("contact_links", _LS, "", "hand links touching the object, sorted, distinct", "join"),
+    ("table_links", _LS, "", "hand links touching the table (fingertips only)", "join"),
+    ("contact_force", _F, "N", "sum of the normal forces of the hand-object contacts"),
+    ("contact_distances_mm", _LF, "mm", "distance of each of the 19 virtual contacts to the "
+     "object surface", "expand"),
+    *[(name, _F, _METRIC_UNITS[name], f"thesis metric {name}") for name in METRIC_NAMES],
+    *[(name, _F, _ENERGY_UNITS[name], f"GraspIt! energy {name[7:]}, lower is better")
+      for name in ENERGY_COLUMNS],
+    ("gws_epsilon", _F, "1", "raw L1 epsilon of the real contacts, -1 without force closure"),
+    ("force_closure", _B, "", "the real contacts give force closure"),
+    ("n_trials", _I, "", "shake trials run"),
+    *[(f"n_{s}", _I, "", f"trials with status {s}") for s in TRIAL_STATUSES],
+    ("success_rate", _F, "1", "held trials / valid trials; null without a valid trial"),
+    ("label", _B, "", "success_rate >= [shake] success_threshold; null without a valid trial"),
+    ("trial_status", _LS, "", "per trial: success, failure, unstable or invalid", "expand"),
+    ("trial_reason", _LS, "", "per trial: why it is not a success", "expand"),
+    *[(f"trial_slip_{phase}_{kind}", _LF, unit, f"per trial: object slip in the palm over the "
+       f"{phase} phase{'s' if phase == 'total' else ''} ({kind})", "expand")
+      for phase in ("close", "lift", "shake", "total")
+      for kind, unit in (("translation", "m"), ("rotation", "deg"))],
+    ("trial_height_gain", _LF, "m", "per trial: object height at the end above its rest height",
+     "expand"),
+    ("trial_deepest_penetration", _LF, "m", "per trial: deepest contact penetration", "expand"),
+    ("trial_tracking_error", _LF, "m", "per trial: largest palm tracking error while shaking",
+     "expand"),
+    ("trial_max_object_speed", _LF, "m/s", "per trial: fastest object speed", "expand"),
+    ("trial_simulated_seconds", _LF, "s", "per trial: simulated time (shorter when the trial "
+     "failed at the lift)", "expand"),
+    ("trial_contacts_end", pa.list_(_LS), "", "per trial: hand links touching the object at "
+     "the end", "expand"),
+    ("trial_warnings", _LS, "", "per trial: MuJoCo warnings as name=count;...", "expand"),
+    *[(f"trial_offset_{a}", _LF, "m", f"per trial: palm position noise {a}", "expand")
+      for a in "xyz"],
+    ("trial_angle", _LF, "deg", "per trial: palm orientation noise angle", "expand"),
+    ("trial_mass_factor", _LF, "1", "per trial: object mass factor", "expand"),
+    ("trial_friction_factor", _LF, "1", "per trial: object friction factor", "expand"),
+    ("trial_shake_phases", pa.list_(_LF), "rad", "per trial: phases of the shake segments",
+     "expand"),
+    ("sample_seconds", _F, "s", "wall time sampling the grasp"),
+    ("score_seconds", _F, "s", "wall time scoring the grasp"),
+    ("shake_seconds", _F, "s", "wall time of the shake trials"),
+]
+
+COLUMNS: tuple[str, ...] = tuple(c[0] for c in _COLUMNS)
+UNITS: dict[str, str] = {c[0]: c[2] for c in _COLUMNS}
+#: Wall-clock columns: the only ones that differ between runs of one config.
+TIMING_COLUMNS = ("sample_seconds", "score_seconds", "shake_seconds")
+#: List columns with one element per trial.
+TRIAL_COLUMNS = tuple(c[0] for c in _COLUMNS if c[0].startswith("trial_") and c[0] != "trial_seed")
+#: Columns set for every status.
+IDENTITY_COLUMNS = ("grasp_id", "object", "index", "status", "reason", "seed", "object_key",
+                    "trial_seed")
+#: Columns that may be null (or hold nulls) in an "ok" record.
+NULLABLE_WHEN_OK = ("trial_slip_close_translation", "trial_slip_close_rotation",
+                    "trial_slip_lift_translation", "trial_slip_lift_rotation",
+                    "trial_slip_shake_translation", "trial_slip_shake_rotation",
+                    "trial_slip_total_translation", "trial_slip_total_rotation",
+                    "trial_tracking_error")
+
+
+def schema(metadata: dict[str, str] | None = None) -> pa.Schema:
+    """The dataset's Arrow schema; ``metadata`` goes into the schema-level metadata."""
+    fields = []
+    for column in _COLUMNS:
+        name, type_, unit, doc = column[:4]
+        meta = {"unit": unit, "description": doc}
+        if len(column) > 4:
+            meta["flatten"] = column[4]
+        fields.append(pa.field(name, type_, nullable=True, metadata=meta))
+    return pa.schema(fields, metadata=metadata)
+
+
+def flatten_mode(field: pa.Field) -> str:
+    """"join", "expand" or "" (a scalar) for the CSV export."""
+    return (field.metadata or {}).get(b"flatten", b"").decode()
+
+
+# -- building records ----------------------------------------------------------------------------
+
+
+def _num(value) -> float | None:
+    """A finite float, or None."""
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _identity(task, status: str, reason: str = "") -> dict:
+    return {"grasp_id": task.grasp_id, "object": task.object, "index": task.index,
+            "status": status, "reason": reason, "seed": task.seed,
+            "object_key": task.object_key, "trial_seed": task.trial_seed}
+
+
+def _timings(timings: dict) -> dict:
+    return {k: _num(v) for k, v in timings.items()}
+
+
+def _sampled_fields(sampled, runner) -> dict:
+    g, c = sampled.grasp, sampled.closed
+    out = {"sample_attempts": int(sampled.attempts)}
+    out.update({f"position_{a}": _num(v) for a, v in zip("xyz", g.position, strict=True)})
+    out.update({f"quaternion_{a}": _num(v) for a, v in zip("wxyz", g.quaternion, strict=True)})
+    out["spread"] = _num(g.spread)
+    out.update({f"preshape_{f}": _num(v) for f, v in zip(("f1", "f2", "f3"), g.preshape,
+                                                         strict=True)})
+    out["closed_spread"] = _num(c.spread)
+    for i, f in enumerate(("f1", "f2", "f3")):
+        out[f"closed_proximal_{f}"] = _num(c.proximal[i])
+        out[f"closed_distal_{f}"] = _num(c.distal[i])
+    rest = runner.scene.object_pose
+    out["object_shift"] = _num(sum((c.object_pose[k, 3] - rest[k, 3]) ** 2
+                                   for k in range(3)) ** 0.5)
+    out["n_contacts"] = len(c.contact_links)
+    out["fingers_touching"] = list(sampled.fingers)
+    out["n_fingers"] = len(sampled.fingers)
+    out["contact_links"] = sorted(set(c.contact_links))
+    out["table_links"] = list(c.table_links)
+    out["contact_force"] = _num(sum(float(f) for f in c.contact_forces))
+    return out
+
+
+def _score_fields(scored) -> dict:
+    out = {"contact_distances_mm": [_num(v) for v in scored.contact_distances_mm]}
+    out.update({name: _num(scored.metrics[name]) for name in METRIC_NAMES})
+    out.update({col: _num(scored.energies[col[7:]]) for col in ENERGY_COLUMNS})
+    out["gws_epsilon"] = _num(scored.epsilon)
+    out["force_closure"] = bool(scored.epsilon > 0)
+    return out
+
+
+def _pair(slip, k: int) -> float | None:
+    return None if slip is None else _num(slip[k])
+
+
+def _shake_fields(result) -> dict:
+    trials = result.trials
+    counts = result.statuses
+    out = {"n_trials": len(trials), **{f"n_{s}": int(counts[s]) for s in TRIAL_STATUSES},
+           "success_rate": _num(result.success_rate),
+           "label": None if result.label is None else bool(result.label),
+           "trial_status": [t.status for t in trials],
+           "trial_reason": [t.reason for t in trials]}
+    for phase in ("close", "lift", "shake", "total"):
+        slips = [getattr(t, f"slip_{phase}") for t in trials]
+        out[f"trial_slip_{phase}_translation"] = [_pair(s, 0) for s in slips]
+        out[f"trial_slip_{phase}_rotation"] = [_pair(s, 1) for s in slips]
+    out["trial_height_gain"] = [_num(t.object_height_gain) for t in trials]
+    out["trial_deepest_penetration"] = [_num(t.deepest_penetration) for t in trials]
+    out["trial_tracking_error"] = [_num(t.tracking_error) for t in trials]
+    out["trial_max_object_speed"] = [_num(t.max_object_speed) for t in trials]
+    out["trial_simulated_seconds"] = [_num(t.simulated_seconds) for t in trials]
+    out["trial_contacts_end"] = [list(t.contacts_end) for t in trials]
+    out["trial_warnings"] = [";".join(f"{k}={v}" for k, v in sorted(t.warnings.items()))
+                             for t in trials]
+    perts = [t.perturbation or {} for t in trials]
+    for k, a in enumerate("xyz"):
+        out[f"trial_offset_{a}"] = [_num(p["offset"][k]) if "offset" in p else None
+                                    for p in perts]
+    out["trial_angle"] = [_num(p.get("angle_deg")) for p in perts]
+    out["trial_mass_factor"] = [_num(p.get("mass_factor")) for p in perts]
+    out["trial_friction_factor"] = [_num(p.get("friction_factor")) for p in perts]
+    out["trial_shake_phases"] = [[_num(v) for v in (p.get("shake_phases") or [])]
+                                 for p in perts]
+    return out
+
+
+def grasp_record(task, sampled, scored, result, runner, timings: dict) -> dict:
+    """The record of a sampled, scored and shaken grasp (status ok or unlabelled)."""
+    status, reason = "ok", ""
+    if result.success_rate is None:
+        counts = result.statuses
+        status = "unlabelled"
+        reason = (f"no valid trial ({counts['unstable']} unstable, {counts['invalid']} "
+                  "invalid)")
+    return {**_identity(task, status, reason), **_sampled_fields(sampled, runner),
+            **_score_fields(scored), **_shake_fields(result), **_timings(timings)}
+
+
+def unsampled_record(task, reason: str, timings: dict) -> dict:
+    """A grasp the sampler found no acceptable candidate for."""
+    return {**_identity(task, "unsampled", reason),
+            "sample_attempts": int(task.sampler.max_attempts), **_timings(timings)}
+
+
+def error_record(task, stage: str, exc: BaseException, timings: dict, sampled=None,
+                 runner=None, scored=None) -> dict:
+    """A grasp whose ``stage`` raised ``exc``; the fields computed before are kept."""
+    out = _identity(task, "error", f"{stage}: {type(exc).__name__}: {exc}")
+    if sampled is not None:
+        out.update(_sampled_fields(sampled, runner))
+    if scored is not None:
+        out.update(_score_fields(scored))
+    out.update(_timings(timings))
+    return out
+
+
+# -- checking tables -----------------------------------------------------------------------------
+
+
+def check_table(table: pa.Table) -> list[str]:
+    """Problems with a dataset table: wrong columns or types, incomplete "ok" records, per-trial
+    lists of the wrong length. [] when everything is complete and within the schema."""
+    problems = []
+    expected = schema()
+    if table.schema.names != expected.names:
+        return [f"columns differ from the schema: {table.schema.names}"]
+    for f in expected:
+        if not table.schema.field(f.name).type.equals(f.type):
+            problems.append(f"{f.name}: type {table.schema.field(f.name).type}, not {f.type}")
+    for row in table.to_pylist():
+        gid = row["grasp_id"]
+        if row["status"] not in STATUSES:
+            problems.append(f"{gid}: unknown status {row['status']!r}")
+        for name in IDENTITY_COLUMNS:
+            if row[name] is None:
+                problems.append(f"{gid}: {name} is null")
+        if row["status"] not in ("ok", "unlabelled"):
+            continue
+        for name in COLUMNS:
+            if name in NULLABLE_WHEN_OK or (row["status"] == "unlabelled"
+                                            and name in ("success_rate", "label")):
+                continue
+            value = row[name]
+            if value is None or (isinstance(value, list) and any(v is None for v in value)):
+                problems.append(f"{gid}: {name} is null or holds nulls")
+        n = row["n_trials"]
+        for name in TRIAL_COLUMNS:
+            if row[name] is not None and len(row[name]) != n:
+                problems.append(f"{gid}: {name} has {len(row[name])} values, not {n}")
+        if row["n_trials"] != sum(row[f"n_{s}"] for s in TRIAL_STATUSES):
+            problems.append(f"{gid}: trial counts do not add up")
+    return problems
