@@ -1,0 +1,180 @@
+"""``graspsim generate`` and ``graspsim export`` end to end on experiments/quick.toml.
+
+One uninterrupted run with two local workers is the reference; a run killed with SIGKILL and
+rerun, and a run on a Dask LocalCluster, must give the same rows. Only the timing columns (wall
+seconds, ``TIMING_COLUMNS``) are left out of the comparisons.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow as pa
+import pytest
+
+from graspsim.cli import main
+from graspsim.data import TIMING_COLUMNS, check_table, read_dataset, read_manifest
+from graspsim.data.dataset import JOURNAL, JOURNAL_DIR
+from graspsim.learn.dataset import read_grasps
+from graspsim.paths import EXPERIMENTS_DIR
+from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES, TRUTH_COLUMN
+
+QUICK = EXPERIMENTS_DIR / "quick.toml"
+pytestmark = pytest.mark.slow
+
+
+def _run(*argv: str) -> tuple[int, str]:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue()
+
+
+def _rows(path) -> pa.Table:
+    return read_dataset(path, rejected=True).drop_columns(list(TIMING_COLUMNS))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("generate") / "quick"
+    code, text = _run("generate", "--config", QUICK, "--out", out, "--workers", 2, "--quiet",
+                      "--json")
+    assert code == 0, text
+    return out, json.loads(text)
+
+
+def test_quick_end_to_end_with_two_workers(reference):
+    out, summary = reference
+    assert summary["complete"] and summary["total"]["grasps"] == 6 and summary["new"] == 6
+    assert {name: p["grasps"] for name, p in summary["objects"].items()} == {
+        "soda_can": 2, "water_bottle": 2, "pitcher": 2}
+    table = read_dataset(out, rejected=True)
+    assert table.num_rows == 6 and check_table(table) == []
+    assert table.column("grasp_id").to_pylist()[:2] == ["soda_can-0000", "soda_can-0001"]
+    for field in table.schema:
+        assert re.fullmatch(r"[a-z][a-z0-9_]*", field.name)
+        assert b"unit" in field.metadata
+    assert {*METRIC_NAMES, *ENERGY_COLUMNS, TRUTH_COLUMN} <= set(table.column_names)
+    labelled = read_dataset(out)
+    assert set(labelled.column("status").to_pylist()) <= {"ok"}
+    assert read_grasps(out).n_rows == labelled.num_rows  # what graspsim evaluate reads
+    manifest = read_manifest(out)
+    assert manifest["complete"] and manifest["graspsim_version"]
+    assert manifest["config"]["dataset"]["trials"] == 3
+    assert all(len(s) == 3 for s in table.column("trial_status").to_pylist()
+               if s is not None)
+
+
+def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path):
+    out = tmp_path / "killed"
+    journal = out / JOURNAL_DIR / JOURNAL
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "graspsim", "generate", "--config", str(QUICK), "--out",
+         str(out), "--workers", "1", "--quiet"],
+        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 300
+        while not (journal.exists() and journal.read_bytes().count(b"\n") >= 1):
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "no grasp finished"
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)  # the job only: its workers must notice and exit
+        proc.wait()
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.stderr.close()
+    done = journal.read_bytes().count(b"\n")
+    assert 1 <= done < 6
+    with open(journal, "ab") as fh:  # and a line torn by the kill
+        fh.write(b'{"grasp_id": "pitcher-0001", "obj')
+    code, text = _run("generate", "--config", QUICK, "--out", out, "--workers", 2, "--quiet",
+                      "--json")
+    assert code == 0
+    summary = json.loads(text)
+    assert summary["resumed"] == done and summary["new"] == 6 - done
+    resumed, whole = _rows(out), _rows(reference[0])
+    assert resumed.column("grasp_id").to_pylist() == whole.column("grasp_id").to_pylist()
+    assert resumed.equals(whole)
+    assert journal.read_bytes().count(b"\n") == 6  # no duplicates
+    # and rerunning a finished job changes nothing
+    assert _run("generate", "--config", QUICK, "--out", out, "--quiet")[0] == 0
+    assert _rows(out).equals(whole)
+
+
+def test_a_dask_cluster_gives_the_same_dataset(reference, tmp_path):
+    from distributed import LocalCluster
+
+    out = tmp_path / "dask"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        code, text = _run("generate", "--config", QUICK, "--out", out, "--scheduler",
+                          cluster.scheduler_address, "--quiet", "--json")
+    assert code == 0
+    assert "Dask" in json.loads(text)["executor"]
+    assert _rows(out).equals(_rows(reference[0]))
+
+
+def test_a_mismatched_output_folder_is_refused_unless_overwrite(reference, tmp_path, capsys):
+    other = tmp_path / "other.toml"
+    other.write_text('[dataset]\nobjects = ["soda_can"]\ngrasps_per_object = 1\ntrials = 1\n')
+    out = tmp_path / "copy"
+    shutil.copytree(reference[0], out)
+    before = read_manifest(out)["config_hash"]
+    code, _ = _run("generate", "--config", other, "--out", out, "--quiet")
+    assert code == 2
+    assert "another config" in capsys.readouterr().err
+    assert read_manifest(out)["config_hash"] == before
+    code, text = _run("generate", "--config", other, "--out", out, "--workers", 1,
+                      "--overwrite", "--quiet", "--json")
+    assert code == 0 and json.loads(text)["total"]["grasps"] == 1
+    assert read_dataset(out, rejected=True).num_rows == 1
+    assert sorted(p.name for p in out.glob("part-*.parquet")) in (
+        [], ["part-000-soda_can.parquet"])
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--workers", "0"], ["--workers"]),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], ["--scheduler"]),
+])
+def test_bad_arguments_are_refused(argv, words, tmp_path, capsys):
+    code, _ = _run("generate", "--config", QUICK, "--out", tmp_path / "x", *argv)
+    assert code == 2
+    err = capsys.readouterr().err
+    assert all(w in err for w in words)
+
+
+def test_a_bad_config_is_refused_by_key(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[dataset]\nobjects = ["soda_can"]\ntrials = 0\n')
+    code, _ = _run("generate", "--config", bad, "--out", tmp_path / "x")
+    assert code == 2 and "[dataset] trials" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_export_writes_one_flat_row_per_grasp(reference, tmp_path):
+    out, _ = reference
+    path = tmp_path / "grasps.csv"
+    code, text = _run("export", out, "--csv", path)
+    assert code == 0
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == read_dataset(out).num_rows
+    header = rows[0].keys()
+    assert {"trial_status_0", "trial_status_2", "contact_distances_mm_18"} <= set(header)
+    assert "trial_status" not in header and "grasp_id" in header
+    assert all(";" not in r["contact_links"] or r["contact_links"].startswith(("f", "palm"))
+               for r in rows)
+    code, _ = _run("export", out, "--csv", path, "--all")
+    with open(path, newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 6
