@@ -20,6 +20,7 @@ import sys
 import time
 
 import pyarrow as pa
+import pyarrow.compute as pc
 import pytest
 
 from graspsim.cli import main
@@ -110,6 +111,32 @@ def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path):
     # and rerunning a finished job changes nothing
     assert _run("generate", "--config", QUICK, "--out", out, "--quiet")[0] == 0
     assert _rows(out).equals(whole)
+
+
+def test_ctrl_c_saves_the_grasps_done_and_exits_130(reference, tmp_path):
+    out = tmp_path / "interrupted"
+    journal = out / JOURNAL_DIR / JOURNAL
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "graspsim", "generate", "--config", str(QUICK), "--out",
+         str(out), "--workers", "2"],
+        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 300
+        while not (journal.exists() and journal.read_bytes().count(b"\n") >= 1):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends
+        _, err = proc.communicate(timeout=120)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130 and b"run the same command again" in err
+    done = {json.loads(line)["grasp_id"] for line in journal.read_bytes().splitlines()}
+    saved = set(read_dataset(out, rejected=True).column("grasp_id").to_pylist())
+    assert done and done <= saved
+    whole = _rows(reference[0])
+    assert _rows(out).equals(whole.filter(pc.is_in(whole.column("grasp_id"),
+                                                           pa.array(sorted(saved)))))
 
 
 def test_a_dask_cluster_gives_the_same_dataset(reference, tmp_path):

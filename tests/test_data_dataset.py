@@ -114,3 +114,22 @@ def test_a_folder_that_is_not_a_dataset_or_is_being_written_is_refused(tmp_path)
     with DatasetStore.open(out, _config()):
         with pytest.raises(DatasetDirError, match="another graspsim generate"):
             DatasetStore.open(out, _config())
+
+
+def test_checkpoints_leave_a_readable_partial_dataset_and_the_same_final_one(tmp_path, records):
+    config = _config()
+    ok = [r["grasp_id"] for r in records if r["status"] == "ok"]
+    with DatasetStore.open(tmp_path / "a", config) as store:
+        for r in records:
+            store.add(r)
+            assert store.maybe_compact(0.0)  # a checkpoint after every record
+            done = read_dataset(tmp_path / "a", rejected=True).column("grasp_id").to_pylist()
+            assert done == [x["grasp_id"] for x in records[:len(done)]]
+            assert len(done) == len(store.records)
+        store.finish()
+    with DatasetStore.open(tmp_path / "b", config) as store:
+        for r in records:
+            store.add(r)
+        store.finish()
+    a, b = (read_dataset(tmp_path / x, rejected=True) for x in "ab")
+    assert a.equals(b) and read_dataset(tmp_path / "a").column("grasp_id").to_pylist() == ok

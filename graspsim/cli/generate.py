@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -31,6 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_generate)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
     from graspsim.data import generate, load_config
     from graspsim.data.progress import format_summary
@@ -42,6 +47,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
                           "workers run the grasps (start them with 'dask worker ... "
                           "--nworkers N')")
     config = load_config(args.config)
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # a batch system's stop: as Ctrl-C
     try:
         result = generate(config, args.out, workers=args.workers, scheduler=args.scheduler,
                           overwrite=args.overwrite, config_source=str(args.config),
@@ -50,6 +56,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"graspsim: interrupted; the grasps done are saved in {args.out}: run the same "
               "command again to resume", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     errors = result.summary["total"]["error"]
     if args.json:
         print(json.dumps(result.to_dict()))

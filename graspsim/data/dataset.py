@@ -278,14 +278,16 @@ class DatasetStore:
         gid = record["grasp_id"]
         if gid in self.records:
             return self.records[gid]
+        # in memory first: an interrupt between the two leaves the journal behind the shards,
+        # never ahead (a grasp missing from the journal is redone, to the same record)
+        self.records[gid] = record
+        self._changed.add(record["object"])
         self._journal.write(json.dumps(record, allow_nan=False).encode() + b"\n")
         self._journal.flush()
         now = time.monotonic()
         if now - self._last_sync >= 1.0:
             os.fsync(self._journal.fileno())
             self._last_sync = now
-        self.records[gid] = record
-        self._changed.add(record["object"])
         return record
 
     def maybe_compact(self, checkpoint_seconds: float) -> bool:

@@ -167,6 +167,10 @@ def _init_worker(parent: int) -> None:
 # -- executors -----------------------------------------------------------------------------------
 
 
+class WorkerDied(GraspsimError, RuntimeError):
+    """A worker process or Dask worker died while running grasps (the job stops; resume it)."""
+
+
 class LocalExecutor:
     """A pool of ``workers`` spawned processes on this machine (default: one per core)."""
 
@@ -187,6 +191,9 @@ class LocalExecutor:
         return self
 
     def __exit__(self, *exc) -> None:
+        if exc[0] is not None:  # interrupted: do not wait for the grasps in flight
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
         self._pool.shutdown(wait=exc[0] is None, cancel_futures=True)
 
     def run(self, tasks: Iterable[Task]) -> Iterator[dict]:
@@ -204,7 +211,14 @@ class LocalExecutor:
                 for task in pending:
                     running.add(self._pool.submit(run_task, task))
                     break
-                yield future.result()
+                try:
+                    record = future.result()
+                except cf.process.BrokenProcessPool as exc:
+                    raise WorkerDied(
+                        f"a worker process died ({exc}): out of memory, or a crash in native "
+                        "code; the grasps done are saved, run the same command again to resume "
+                        "(with fewer --workers if memory ran out)") from None
+                yield record
 
 
 class DaskExecutor:
@@ -257,6 +271,11 @@ class DaskExecutor:
             for task in pending:
                 futures.add(self._client.submit(run_task, task, pure=False))
                 break
-            record = future.result()
+            try:
+                record = future.result()
+            except Exception as exc:  # noqa: BLE001 - run_task itself never raises
+                raise WorkerDied(
+                    f"a Dask worker failed ({type(exc).__name__}: {exc}); the grasps done are "
+                    "saved, run the same command again to resume") from None
             future.release()
             yield record

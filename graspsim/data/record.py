@@ -243,15 +243,20 @@ def _shake_fields(result) -> dict:
 
 
 def grasp_record(task, sampled, scored, result, runner, timings: dict) -> dict:
-    """The record of a sampled, scored and shaken grasp (status ok or unlabelled)."""
+    """The record of a sampled, scored and shaken grasp: status ok, unlabelled, or error when a
+    metric or energy is not finite (NaN or infinite values are stored as null)."""
     status, reason = "ok", ""
-    if result.success_rate is None:
+    scores = _score_fields(scored)
+    missing = [name for name in (*METRIC_NAMES, *ENERGY_COLUMNS) if scores[name] is None]
+    if missing:  # the learner's columns must be finite in every labelled row
+        status, reason = "error", f"scoring: non-finite values in {missing}"
+    elif result.success_rate is None:
         counts = result.statuses
         status = "unlabelled"
         reason = (f"no valid trial ({counts['unstable']} unstable, {counts['invalid']} "
                   "invalid)")
     return {**_identity(task, status, reason), **_sampled_fields(sampled, runner),
-            **_score_fields(scored), **_shake_fields(result), **_timings(timings)}
+            **scores, **_shake_fields(result), **_timings(timings)}
 
 
 def unsampled_record(task, reason: str, timings: dict) -> dict:
