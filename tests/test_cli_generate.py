@@ -135,8 +135,8 @@ def test_ctrl_c_saves_the_grasps_done_and_exits_130(reference, tmp_path):
     saved = set(read_dataset(out, rejected=True).column("grasp_id").to_pylist())
     assert done and done <= saved
     whole = _rows(reference[0])
-    assert _rows(out).equals(whole.filter(pc.is_in(whole.column("grasp_id"),
-                                                           pa.array(sorted(saved)))))
+    saved_rows = whole.filter(pc.is_in(whole.column("grasp_id"), pa.array(sorted(saved))))
+    assert _rows(out).equals(saved_rows)
 
 
 def test_a_dask_cluster_gives_the_same_dataset(reference, tmp_path):
