@@ -134,7 +134,11 @@ class DatasetStore:
         folder that holds no graspsim dataset, or when another job is writing DIR.
         """
         store = cls(Path(root), config, config_source)
-        store._open(overwrite)
+        try:
+            store._open(overwrite)
+        except BaseException:
+            store.close()  # release the lock at once, not when the store is collected
+            raise
         return store
 
     def _open(self, overwrite: bool) -> None:
@@ -155,6 +159,7 @@ class DatasetStore:
             fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             self._lock.close()
+            self._lock = None
             raise DatasetDirError(f"another graspsim generate is writing {root}; wait for it "
                                   "or stop it first") from None
         old = None
