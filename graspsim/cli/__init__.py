@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "graspsim.cli.export",
     "graspsim.cli.evaluate",
     "graspsim.cli.render",
+    "graspsim.cli.reproduce",
 )
 
 

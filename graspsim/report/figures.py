@@ -127,7 +127,7 @@ def success_rate_histogram(success_rate: Sequence[float], stem: str | Path,
     ax.axvline(success_threshold - 0.5 / n, color="black", linestyle="--", linewidth=1.2,
                label=f"ground-truth threshold {success_threshold:g}")
     ax.set_xlim(-0.5 / n - 0.02, 1 + 0.5 / n + 0.02)
-    ax.set_xlabel(f"Success rate (fraction of {n} shake trials held)")
+    ax.set_xlabel(f"Success rate (fraction of the valid shake trials held; {n} per grasp)")
     ax.set_ylabel("Grasps (count)")
     base = successes.mean() if len(rates) else float("nan")
     ax.set_title(f"Per-grasp success rate over {len(rates)} grasps (base rate {base:.1%})")
@@ -449,21 +449,24 @@ def precision_cutoff_figure(result, stem: str | Path, bin_size: int | None = Non
     fig = _new_figure(7.0, 4.6)
     ax = fig.add_subplot()
     n_clf = len(cfg.classifiers)
-    notes = []
+    partial = False
     for i, name in enumerate(cfg.classifiers):
-        means, stds = [], []
+        means, stds, defined = [], [], []
         for cutoff in cutoffs:
             p = result.split_metrics(name, bin_size, energy_threshold, cutoff)["precision"]
             mean, std, undefined = mean_std(p)
             means.append(mean)
             stds.append(0.0 if math.isnan(std) else std)
-            if undefined:
-                notes.append(f"{CLASSIFIER_LABELS[name]} @ {_cutoff_label(cutoff)}: "
-                             f"{undefined}/{len(p)}")
+            defined.append(len(p) - undefined)
         offset = (i - (n_clf - 1) / 2) * 0.12
         color = _CLASSIFIER_COLORS.get(name)
         ax.errorbar(x + offset, means, yerr=stds, marker="o", capsize=3, color=color,
                     label=f"{CLASSIFIER_LABELS[name]} (ours, mean ± sd)")
+        for j, (mean, k) in enumerate(zip(means, defined, strict=True)):
+            if k < cfg.n_splits and not math.isnan(mean):
+                partial = True
+                ax.annotate(f"{k}/{cfg.n_splits}", (x[j] + offset, mean), xytext=(3, 3),
+                            textcoords="offset points", fontsize=6, color=color)
         if thesis and name in THESIS_TABLE_A_1[None]:
             tx, ty = [], []
             for j, cutoff in enumerate(cutoffs):
@@ -474,15 +477,15 @@ def precision_cutoff_figure(result, stem: str | Path, bin_size: int | None = Non
             ax.plot(tx, ty, marker="s", markerfacecolor="none", linestyle=":", color=color,
                     label=f"{CLASSIFIER_LABELS[name]} (thesis, Table A.1)")
     ax.set_xticks(x, [_cutoff_label(k) for k in cutoffs])
-    ax.set_xlabel("Precision-filtering cutoff (leaf precision needed to predict)")
+    xlabel = "Precision-filtering cutoff (leaf precision needed to predict)"
+    if partial:
+        xlabel += ("\nk/n: splits where precision is defined (others predict nothing "
+                   "positive); no point: none")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("Precision on predicted test grasps, TP / (TP + FP)")
     ax.set_title(f"Figure 4.3: precision vs. filtering threshold, binSize={bin_size}, "
                  f"energy={energy_threshold:g}\n(error bars: sd over {cfg.n_splits} splits)",
                  fontsize=10)
     ax.grid(alpha=0.3)
     fig.legend(fontsize=7, loc="outside lower center", ncol=2 if thesis else 3)
-    if notes:
-        ax.text(0.01, 0.01, "precision undefined (left out) in: " + "; ".join(notes[:6])
-                + (" ..." if len(notes) > 6 else ""), transform=ax.transAxes, fontsize=6,
-                va="bottom", ha="left", wrap=True)
     return save_figure(fig, stem)

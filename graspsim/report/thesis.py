@@ -185,6 +185,8 @@ def filtering_raises_precision(numbers: FindingNumbers) -> Finding:
                              paired_splits=len(paired))
                 text += f", paired over {len(paired)} splits {_pp(float(paired.mean()))} ± "
                 text += f"{100 * se:.1f} (s.e.)"
+                if abs(float(paired.mean())) <= 2 * se:
+                    text += ", within 2 s.e. of no change"
         parts.append(text + ")")
         per[c] = entry
     gains = [per[c]["gain"] for c in classifiers]

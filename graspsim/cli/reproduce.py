@@ -1,0 +1,66 @@
+"""``graspsim reproduce``: the thesis end to end (objects, dataset, experiment, figures, report)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "reproduce",
+        help="regenerate the thesis' figures and tables from simulated data, with report.md",
+        description=(
+            "Build the objects, generate the dataset into OUT/dataset (or reuse/resume the one "
+            "there), run the precision-filtering experiment and write Figures 3.3, 4.1, 4.2 and "
+            "4.3 (PNG and PDF), Tables 4.1 and A.1 beside the thesis' numbers, the thesis' "
+            "findings and OUT/report.md. --quick exercises every step on a small dataset."
+        ),
+    )
+    parser.add_argument(
+        "--config", metavar="FILE", type=Path,
+        help="generation TOML ([dataset], [sampler], [shake]; optional [evaluate] for the "
+             "experiment); default: experiments/thesis.toml, with --quick experiments/quick.toml",
+    )
+    parser.add_argument(
+        "--quick", action="store_true",
+        help="a small dataset (at least 20 grasps per object) and a reduced experiment "
+             "(10 splits, bin sizes 10 and 30)",
+    )
+    parser.add_argument("--out", metavar="DIR", type=Path, required=True,
+                        help="output folder (new, empty, or an earlier reproduction)")
+    parser.add_argument("--workers", metavar="N", type=int, default=None,
+                        help="worker processes for the dataset and the experiment "
+                             "(default: one per core for the dataset, the config's n_jobs for "
+                             "the experiment)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--json", action="store_true",
+                        help='print {"out", "files", "findings", "seconds"} as JSON on stdout')
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from graspsim.report.reproduce import reproduce
+
+    try:
+        result = reproduce(args.out, args.config, quick=args.quick, workers=args.workers,
+                           progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"graspsim: interrupted; the grasps generated so far are saved in "
+              f"{args.out / 'dataset'}: run the same command again to resume", file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps({
+            "out": str(result.out), "files": [str(p) for p in result.files],
+            "n_grasps": result.n_grasps, "quick": result.quick,
+            "findings": [{"key": f.key, "outcome": f.outcome, "evidence": f.evidence}
+                         for f in result.findings],
+            "seconds": result.seconds,
+        }))
+        return 0
+    for f in result.findings:
+        print(f"{f.outcome:>13}  {f.claim}")
+    print(f"report: {result.out / 'report.md'} ({len(result.files)} files)")
+    return 0

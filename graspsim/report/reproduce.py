@@ -1,0 +1,559 @@
+"""The thesis end to end: objects, dataset, experiment, figures, tables and ``report.md``.
+
+:func:`reproduce` (``graspsim reproduce``) runs five stages into ``DIR``:
+
+1. *objects*: builds the config's built-in objects (a cached build takes milliseconds);
+2. *dataset*: :func:`graspsim.data.generate` into ``DIR/dataset`` (resumable: a complete dataset
+   of the same config is reused as is, an interrupted one is resumed);
+3. *experiment*: :func:`graspsim.learn.run_experiment` on the labelled grasps;
+4. *figures*: Figures 3.3, 4.1, 4.2 (renders a few grasps) and 4.3 and the success-rate
+   histogram;
+5. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
+
+Output layout (see the README's "Reproducing the thesis")::
+
+    DIR/dataset/        graspsim generate's dataset (manifest, shards, journal)
+    DIR/figures/        figure_3_3_energy, success_rates, figure_4_1_contours,
+                        figure_4_2_grasps, figure_4_3_precision (.png and .pdf each)
+    DIR/tables/         table_4_1, table_a_1, tpr_at_fpr, table_4_1_vs_thesis,
+                        table_a_1_vs_thesis (.md, .csv, .json each)
+    DIR/experiment/     graspsim evaluate's output (every record, run.json)
+    DIR/findings.json   the thesis' findings and their outcomes on our data
+    DIR/reproduce.json  what was run: configs, versions, stage timings, files
+    DIR/report.md       everything tied together
+
+The outputs of stages 3-5 are written into a temporary folder inside ``DIR`` and moved into place
+only when all are written; the dataset is durable on its own (journal). ``DIR`` may be new, empty,
+hold only a dataset, or hold an earlier reproduction; anything else is refused before any work.
+
+Configs: ``--config`` is a generation TOML (``[dataset]``, ``[sampler]``, ``[shake]``, read by
+:func:`graspsim.data.load_config`); an optional ``[evaluate]`` table in the same file sets the
+experiment (the keys of :class:`graspsim.learn.ExperimentConfig`), which otherwise takes the
+thesis' defaults (as ``experiments/evaluate.toml``). ``--quick`` reads ``experiments/quick.toml``
+(unless ``--config`` is given), raises ``grasps_per_object`` to at least
+:data:`QUICK_GRASPS_PER_OBJECT` so the experiment has rows to split, and shrinks the grid
+(:data:`QUICK_EXPERIMENT`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from graspsim.errors import ConfigError, GraspsimError
+from graspsim.paths import EXPERIMENTS_DIR
+
+THESIS_CONFIG = EXPERIMENTS_DIR / "thesis.toml"
+QUICK_CONFIG = EXPERIMENTS_DIR / "quick.toml"
+#: ``--quick`` raises the config's grasps per object to at least this.
+QUICK_GRASPS_PER_OBJECT = 20
+#: ``--quick``'s experiment grid (the thesis' table setting 30 / 30 stays in it).
+QUICK_EXPERIMENT = {"n_splits": 10, "bin_sizes": (10, 30), "energy_thresholds": (20.0, 30.0, 40.0)}
+#: Grasps pictured in Figure 4.2, and their render size (pixels).
+N_RENDERS = 6
+RENDER_SIZE = (320, 240)
+FORMAT = "graspsim-reproduce"
+#: What ``DIR`` may hold: the dataset, and (with ``reproduce.json``) an earlier reproduction.
+OUTPUTS = ("figures", "tables", "experiment", "findings.json", "report.md", "reproduce.json")
+STAGES = ("objects", "dataset", "experiment", "figures", "report")
+
+
+class ReproduceDirError(GraspsimError):
+    """An output folder that holds something other than a reproduction."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ReproduceSettings:
+    """The generation config, the experiment config and where they came from."""
+
+    generate: object  # graspsim.data.GenerateConfig
+    experiment: object  # graspsim.learn.ExperimentConfig
+    config_path: Path
+    quick: bool
+
+
+def load_settings(config: str | Path | None = None, *, quick: bool = False,
+                  workers: int | None = None) -> ReproduceSettings:
+    """Read the generation config and its optional ``[evaluate]`` table; apply ``--quick``."""
+    from graspsim.data import GenerateConfig
+    from graspsim.learn import ExperimentConfig, config_from_mapping
+
+    path = Path(config) if config is not None else (QUICK_CONFIG if quick else THESIS_CONFIG)
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+    evaluate = document.pop("evaluate", None)
+    generate = GenerateConfig.from_dict(document, where=str(path))
+    if evaluate is None:
+        experiment = ExperimentConfig()
+    elif not isinstance(evaluate, dict):
+        raise ConfigError(f"{path}: 'evaluate' must be a table ([evaluate])")
+    else:
+        experiment = config_from_mapping(evaluate, where=f"{path} [evaluate]")
+    if quick:
+        n = max(generate.dataset.grasps_per_object, QUICK_GRASPS_PER_OBJECT)
+        generate = generate.replace_dataset(grasps_per_object=n)
+        experiment = experiment.replace(
+            n_splits=min(experiment.n_splits, QUICK_EXPERIMENT["n_splits"]),
+            bin_sizes=QUICK_EXPERIMENT["bin_sizes"],
+            energy_thresholds=QUICK_EXPERIMENT["energy_thresholds"],
+            table_bin_size=30, table_energy_threshold=30.0,
+        )
+    if workers is not None:
+        if workers < 1:
+            raise ConfigError(f"--workers must be at least 1, got {workers}")
+        experiment = experiment.replace(n_jobs=workers)
+    return ReproduceSettings(generate, experiment, path, quick)
+
+
+def check_out_dir(out: str | Path) -> Path:
+    """Refuse an ``out`` that is a file or holds anything but a dataset or a reproduction."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ReproduceDirError(f"--out {out} is a file; give a folder")
+    if not out.exists():
+        return out
+    names = {p.name for p in out.iterdir() if not p.name.startswith(".reproduce-")}
+    ours = False
+    if "reproduce.json" in names:
+        try:
+            ours = json.loads((out / "reproduce.json").read_text()).get("format") == FORMAT
+        except (OSError, json.JSONDecodeError, AttributeError):
+            ours = False
+    allowed = {"dataset", *OUTPUTS} if ours else {"dataset"}
+    foreign = sorted(names - allowed)
+    if foreign:
+        raise ReproduceDirError(
+            f"--out {out} holds {foreign[:5]}{' ...' if len(foreign) > 5 else ''}, which is not "
+            "a graspsim reproduction; give a new or empty folder, or one that holds only a "
+            "graspsim dataset in dataset/")
+    return out
+
+
+class _Log:
+    """Stage lines on ``stream`` ("reproduce [2/5] dataset: ...")."""
+
+    def __init__(self, stream, enabled: bool):
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self.seconds: dict[str, float] = {}
+        self._start = None
+
+    def stage(self, name: str, text: str) -> None:
+        self._start = (name, time.perf_counter())
+        self.say(f"[{STAGES.index(name) + 1}/{len(STAGES)}] {name}: {text}")
+
+    def done(self, text: str = "") -> None:
+        name, start = self._start
+        self.seconds[name] = time.perf_counter() - start
+        self.say(f"      {name} done in {self.seconds[name]:.1f} s{'; ' + text if text else ''}")
+
+    def say(self, text: str) -> None:
+        if self.enabled:
+            self.stream.write(f"reproduce {text}\n")
+            self.stream.flush()
+
+
+def _labelled(table, experiment):
+    """LabelledGrasps of the dataset table and the table rows they came from (same order)."""
+    import pyarrow.compute as pc
+
+    from graspsim.learn import grasps_from_columns
+    from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
+
+    if experiment.drop_nonfinite and table.num_rows:
+        keep = np.ones(table.num_rows, dtype=bool)
+        for name in (*METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN):
+            values = pc.cast(table.column(name), "float64").to_numpy(zero_copy_only=False)
+            keep &= np.isfinite(values)
+        table = table.filter(keep)
+    grasps = grasps_from_columns(table, source="dataset")
+    return grasps, table
+
+
+def usable_thresholds(grasps, experiment) -> tuple[tuple[float, ...], dict[float, str]]:
+    """The energy thresholds the experiment can use on ``grasps``, and why the others cannot.
+
+    :func:`graspsim.learn.run_experiment` refuses a grid in which some split's training third
+    has a single surrogate class (every grasp above, or every grasp below, the threshold). That is
+    known before any fitting, from the splits' rows; such thresholds are left out (and named in
+    the report) rather than failing the run.
+    """
+    from graspsim.learn import split_thirds, surrogate_labels
+
+    dropped = {}
+    trains = [split_thirds(grasps.n_rows, k, experiment.seed)["train"]
+              for k in range(experiment.n_splits)]
+    for threshold in experiment.energy_thresholds:
+        labels = surrogate_labels(grasps.energy, threshold)
+        below_all = int(labels.sum())
+        for k, rows in enumerate(trains):
+            y = labels[rows]
+            if y.min() == y.max():
+                dropped[threshold] = (
+                    f"{below_all} of {grasps.n_rows} grasps have energy below {threshold:g}; the "
+                    f"training third of split {k} has {'none' if y.max() == 0 else 'only those'}")
+                break
+    kept = tuple(t for t in experiment.energy_thresholds if t not in dropped)
+    return kept, dropped
+
+
+def _fit_grid(grasps, experiment, log: _Log):
+    """The experiment config, less the energy thresholds the data cannot support."""
+    from graspsim.learn import DatasetError
+
+    kept, dropped = usable_thresholds(grasps, experiment)
+    for threshold, why in dropped.items():
+        log.say(f"      warning: energy threshold {threshold:g} left out: {why}")
+    if not kept:
+        raise DatasetError(
+            "no energy threshold of " + str([f"{t:g}" for t in experiment.energy_thresholds])
+            + " splits every training third into both surrogate classes ("
+            + "; ".join(dropped.values()) + "); generate more grasps")
+    if dropped:
+        experiment = experiment.replace(energy_thresholds=kept)
+    return experiment, dropped
+
+
+def _render_thumbnails(table, rows, shake_config, log: _Log):
+    from graspsim.report.render import render_grasp
+    from graspsim.sim import Grasp
+
+    images, labels, failed = [], [], []
+    for i in rows:
+        r = {k: table.column(k)[i].as_py() for k in table.column_names
+             if k.startswith(("position_", "quaternion_", "preshape_"))
+             or k in ("object", "index", "spread", "success_rate", "energy_contact")}
+        caption = (f"{r['object']} #{r['index']}\nsuccess rate {r['success_rate']:.2f}, "
+                   f"energy {r['energy_contact']:.1f}")
+        try:
+            grasp = Grasp(r["object"], [r[f"position_{a}"] for a in "xyz"],
+                          [r[f"quaternion_{a}"] for a in "wxyz"], r["spread"],
+                          [r[f"preshape_{f}"] for f in ("f1", "f2", "f3")])
+            image = render_grasp(grasp, *RENDER_SIZE, config=shake_config)
+        except GraspsimError as exc:
+            failed.append(f"{r['object']} #{r['index']}: {exc}")
+            image = np.full((RENDER_SIZE[1], RENDER_SIZE[0], 3), 200, dtype=np.uint8)
+            caption += "\n(render failed)"
+        images.append(image)
+        labels.append(caption)
+    for text in failed:
+        log.say(f"      warning: render failed for {text}")
+    return images, labels, failed
+
+
+def _write_figures(folder: Path, table, grasps, result, settings, log: _Log) -> dict:
+    from graspsim.report import figures as F
+
+    cfg = result.config
+    folder.mkdir(parents=True)
+    out = {"failed_renders": []}
+    out["figure_3_3"] = F.energy_histogram(grasps.energy, folder / "figure_3_3_energy",
+                                           thresholds=cfg.energy_thresholds,
+                                           column=grasps.surrogate_column)
+    out["success_rates"] = F.success_rate_histogram(
+        grasps.success_rate, folder / "success_rates", cfg.success_threshold,
+        n_trials=settings.generate.dataset.trials)
+    data = F.contour_data(grasps, cfg.classifiers, bin_size=cfg.table_bin_size,
+                          energy_threshold=cfg.table_energy_threshold, cutoff=0.8, config=cfg)
+    out["figure_4_1"] = F.contour_figure(data, folder / "figure_4_1_contours")
+    rows = F.pick_grasps(data.all_pc, N_RENDERS, groups=table.column("object").to_pylist())
+    log.say(f"      rendering {len(rows)} grasps for Figure 4.2")
+    images, labels, failed = _render_thumbnails(table, rows, settings.generate.shake, log)
+    out["failed_renders"] = failed
+    out["figure_4_2"] = F.grasp_gallery_figure(data, data.all_pc[rows], images, labels,
+                                               folder / "figure_4_2_grasps",
+                                               classifier=cfg.classifiers[0])
+    out["figure_4_3"] = F.precision_cutoff_figure(result, folder / "figure_4_3_precision")
+    out["contours"] = data
+    return out
+
+
+def _write_tables(folder: Path, result) -> list:
+    from graspsim.learn import thesis_tables
+    from graspsim.report.thesis import comparison_4_1, comparison_a_1
+
+    folder.mkdir(parents=True)
+    tables = [*thesis_tables(result), comparison_4_1(result), comparison_a_1(result)]
+    for table in tables:
+        (folder / f"{table.name}.md").write_text(table.to_markdown(), encoding="utf-8")
+        (folder / f"{table.name}.csv").write_text(table.to_csv(), encoding="utf-8")
+        (folder / f"{table.name}.json").write_text(
+            json.dumps(table.to_json(), indent=2) + "\n", encoding="utf-8")
+    return tables
+
+
+def _move_into_place(staging: Path, out: Path) -> None:
+    """Replace each output of ``out`` by its new version from ``staging``."""
+    old = staging / ".old"
+    old.mkdir()
+    for name in OUTPUTS:
+        if (out / name).exists():
+            os.replace(out / name, old / name)
+    for name in OUTPUTS:
+        os.replace(staging / name, out / name)
+    shutil.rmtree(staging, ignore_errors=True)
+
+
+@dataclasses.dataclass
+class ReproduceResult:
+    """What a reproduction wrote and found."""
+
+    out: Path
+    files: list[Path]
+    findings: list
+    seconds: dict[str, float]
+    n_grasps: int
+    quick: bool
+
+
+def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool = False,
+              workers: int | None = None, progress: bool = True, stream=None) -> ReproduceResult:
+    """Build the objects, generate (or reuse) ``out/dataset``, run the experiment, write the
+    figures, tables, findings and ``report.md`` into ``out``. See the module docstring.
+
+    Raises ConfigError for a bad config, ReproduceDirError for a foreign ``out``, DatasetError
+    when the dataset cannot support the experiment (too few grasps, a single class).
+    """
+    from graspsim.data import generate, read_dataset, read_manifest
+    from graspsim.learn import run_experiment, write_report
+    from graspsim.learn.tables import json_ready
+    from graspsim.objects import build, builtin_names
+    from graspsim.report.thesis import check_findings
+
+    started = time.perf_counter()
+    settings = load_settings(config, quick=quick, workers=workers)
+    out = check_out_dir(out)
+    log = _Log(stream, progress)
+    names = settings.generate.dataset.objects
+    log.stage("objects", f"{len(names)} objects ({', '.join(names)})")
+    for name in names:
+        if name in builtin_names():
+            build(name)
+    log.done()
+
+    ds = settings.generate.dataset
+    log.stage("dataset", f"{ds.grasps_per_object} grasps x {len(names)} objects, {ds.trials} "
+              f"trials each, into {out / 'dataset'}")
+    generated = generate(settings.generate, out / "dataset", workers=workers,
+                         config_source=str(settings.config_path), progress=progress,
+                         stream=stream)
+    table = read_dataset(out / "dataset")
+    manifest = read_manifest(out / "dataset")
+    log.done(f"{generated.new} new, {generated.resumed} reused; {table.num_rows} labelled grasps")
+
+    cfg = settings.experiment
+    log.stage("experiment", f"{cfg.n_splits} splits, bin sizes {list(cfg.bin_sizes)}, energy "
+              f"thresholds {[f'{t:g}' for t in cfg.energy_thresholds]}")
+    grasps, table = _labelled(table, cfg)
+    cfg, dropped = _fit_grid(grasps, cfg, log)
+    result = run_experiment(grasps, cfg)
+    findings = check_findings(result)
+    log.done(", ".join(f"{f.key}: {f.outcome}" for f in findings))
+
+    out.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".reproduce-", dir=out))
+    try:
+        log.stage("figures", "Figures 3.3, 4.1, 4.2, 4.3 and the success rates")
+        figures = _write_figures(staging / "figures", table, grasps, result, settings, log)
+        log.done()
+        log.stage("report", "tables, findings, report.md")
+        tables = _write_tables(staging / "tables", result)
+        write_report(result, staging / "experiment")
+        (staging / "findings.json").write_text(json.dumps(
+            json_ready({"findings": [f.to_dict() for f in findings]}), indent=2) + "\n")
+        provenance = _provenance(settings, generated, manifest, result, dict(log.seconds),
+                                 dropped)
+        text = report_markdown(table, grasps, result, findings, tables, figures, manifest,
+                               provenance, dropped)
+        (staging / "report.md").write_text(text, encoding="utf-8")
+        log.done()
+        provenance["seconds"] = dict(log.seconds)
+        provenance["seconds"]["total"] = time.perf_counter() - started
+        (staging / "reproduce.json").write_text(json.dumps(provenance, indent=2) + "\n")
+        _move_into_place(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    files = sorted(p for name in OUTPUTS for p in
+                   ([out / name] if (out / name).is_file() else (out / name).rglob("*"))
+                   if p.is_file())
+    log.say(f"wrote {len(files)} files to {out} in {time.perf_counter() - started:.1f} s "
+            f"(report: {out / 'report.md'})")
+    return ReproduceResult(out, files, findings, provenance["seconds"], grasps.n_rows, quick)
+
+
+def _provenance(settings, generated, manifest, result, seconds, dropped) -> dict:
+    from graspsim import __version__
+    from graspsim.learn.tables import json_ready
+
+    return json_ready({
+        "format": FORMAT,
+        "graspsim_version": __version__,
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "quick": settings.quick,
+        "config": str(settings.config_path),
+        "generate": {"config": settings.generate.to_dict(), "hash": settings.generate.hash,
+                     "new": generated.new, "resumed": generated.resumed,
+                     "complete": generated.complete, "seconds": generated.seconds,
+                     "executor": generated.executor, "counts": manifest.get("counts")},
+        "experiment": result.provenance(),
+        "energy_thresholds_left_out": {f"{t:g}": why for t, why in dropped.items()},
+        "seconds": seconds,
+        "machine": {"cpus": os.cpu_count()},
+    })
+
+
+# -- report.md -------------------------------------------------------------------------------------
+
+
+def _figure(title: str, paths: list[Path], caption: str) -> str:
+    png, pdf = (f"figures/{p.name}" for p in paths)
+    return f"### {title}\n\n![{title}]({png})\n\n{caption} ([PDF]({pdf}))\n"
+
+
+def _quantiles(values: np.ndarray) -> str:
+    q = np.quantile(values, [0.0, 0.25, 0.5, 0.75, 1.0])
+    return " / ".join(f"{v:.1f}" for v in q)
+
+
+def report_markdown(table, grasps, result, findings, tables, figures, manifest, provenance,
+                    dropped) -> str:
+    """``report.md``: findings, dataset summary, tables beside the thesis', figures, timings."""
+    from graspsim.report.thesis import OUTCOMES, thesis_findings
+
+    cfg = result.config
+    bin_size, energy = cfg.table_bin_size, cfg.table_energy_threshold
+    truth = grasps.success_rate >= cfg.success_threshold - 1e-9
+    objects = table.column("object").to_pylist()
+    quick = " (--quick: a small dataset and grid that exercise every step)" \
+        if provenance["quick"] else ""
+    lines = [
+        "# Reproducing Unrath (2014), *Predicting Robotic Grasps Using Surrogate Datasets*",
+        "",
+        f"Generated by graspsim {provenance['graspsim_version']} on {provenance['created']} "
+        f"from `{provenance['config']}`{quick}. {grasps.n_rows} labelled grasps, "
+        f"{cfg.n_splits} random splits into train / calibration / test thirds; the tables and "
+        f"Figures 4.1-4.3 are at binSize={bin_size:g}, energy={energy:g} (the thesis': 30 / 30).",
+        "",
+        "## Findings",
+        "",
+        "Each of the thesis' findings, checked by a fixed rule on our numbers (the rules are in "
+        "`graspsim/report/thesis.py`; on the thesis' own Tables 4.1 and A.1 every rule holds).",
+        "",
+        "| Finding | Thesis | Ours | On the thesis' numbers |",
+        "|:---|:---|:---|:---|",
+    ]
+    theirs = {f.key: f for f in thesis_findings()}
+    for f in findings:
+        lines.append(f"| {f.claim} | {f.thesis} | **{f.outcome}** | {theirs[f.key].outcome} |")
+    lines.append("")
+    for f in findings:
+        lines += [f"- **{f.claim}: {f.outcome}.** {f.evidence}"]
+    counts = {o: sum(f.outcome == o for f in findings) for o in OUTCOMES}
+    lines += ["", f"{counts['holds']} of {len(findings)} findings hold on our data, "
+              f"{counts['does not hold']} do not, {counts['undetermined']} undetermined.", ""]
+    if dropped:
+        lines += ["Energy thresholds left out of the experiment (some split's training third "
+                  "would have a single surrogate class):", ""]
+        lines += [f"- {t:g}: {why}" for t, why in dropped.items()] + [""]
+
+    # -- dataset
+    status = manifest.get("counts") or {}
+    lines += ["## Dataset", "",
+              f"{grasps.n_rows} labelled grasps of {len(set(objects))} objects "
+              f"(generation statuses: "
+              + ", ".join(f"{k} {v}" for k, v in status.items()) + "); the thesis had 522. "
+              f"Ground truth: success rate >= {cfg.success_threshold:g}; base rate "
+              f"**{truth.mean():.1%}** ({int(truth.sum())} of {grasps.n_rows}). Surrogate: "
+              f"`{grasps.surrogate_column}` below the threshold.", "",
+              "| Object | Grasps | Successes | Base rate | Mean success rate | Median energy | "
+              + " | ".join(f"Energy < {t:g}" for t in (20, 30, 40)) + " |",
+              "|:---|---:|---:|---:|---:|---:|" + "---:|" * 3]
+    names = list(dict.fromkeys(objects))
+    obj = np.array(objects)
+    for name in [*names, None]:
+        m = np.ones(len(obj), bool) if name is None else obj == name
+        e, r, t = grasps.energy[m], grasps.success_rate[m], truth[m]
+        lines.append(
+            f"| {'**all**' if name is None else name} | {int(m.sum())} | {int(t.sum())} | "
+            f"{t.mean():.1%} | {r.mean():.2f} | {np.median(e):.1f} | "
+            + " | ".join(f"{(e < k).mean():.0%}" for k in (20, 30, 40)) + " |")
+    rates, n = np.unique(np.round(grasps.success_rate, 6), return_counts=True)
+    lines += ["", "Per-grasp success rates (fraction of shake trials held): "
+              + ", ".join(f"{v:.2f}: {c}" for v, c in zip(rates, n, strict=True)) + ".", "",
+              f"Energy (`{grasps.surrogate_column}`, GraspIt!'s mm-based units) min / quartiles "
+              f"/ max: {_quantiles(grasps.energy)}. Surrogate successes: "
+              + ", ".join(f"{int((grasps.energy < t).sum())} below {t:g}"
+                          for t in (20, 30, 40)) + ".", "",
+              _figure("Figure 3.3: distribution of the surrogate energy", figures["figure_3_3"],
+                      f"Histogram of `{grasps.surrogate_column}` over the {grasps.n_rows} "
+                      "grasps; the thresholds 20, 30 and 40 are the vertical lines."),
+              _figure("Per-grasp success rates", figures["success_rates"],
+                      "Histogram of each grasp's success rate over its shake trials; bars at "
+                      "or right of the dashed line are ground-truth successes."),
+              ]
+
+    # -- tables
+    by_name = {t.name: t for t in tables}
+    lines += ["## Tables beside the thesis'", "",
+              "Our Table 4.1 and Table A.1 in the thesis' form are `tables/table_4_1.*` and "
+              "`tables/table_a_1.*` (Markdown, CSV, JSON); below, side by side with the thesis' "
+              "numbers.", "",
+              by_name["table_4_1_vs_thesis"].to_markdown(), "",
+              by_name["table_a_1_vs_thesis"].to_markdown(), "",
+              "Ours alone, as `graspsim evaluate` writes them:", "",
+              by_name["table_4_1"].to_markdown(), "", by_name["table_a_1"].to_markdown(), ""]
+
+    # -- figures 4.x
+    data = figures["contours"]
+    lines += ["## Figures 4.1-4.3", "",
+              _figure("Figure 4.1: predicted success over the first two principal components",
+                      figures["figure_4_1"],
+                      f"Each classifier fitted on split {data.split}'s training third (surrogate "
+                      f"label energy < {energy:g}), unfiltered (left) and filtered at a "
+                      f"precision cutoff of {data.cutoff:g} (right, abstained regions hatched "
+                      "grey). The plane is the first two principal components of the "
+                      "standardised eleven metrics; the background is each classifier "
+                      "evaluated on that plane mapped back to eleven dimensions (through the "
+                      "feature mean), a slice of an 11-D function. Points: the test third, by "
+                      "ground truth."),
+              _figure("Figure 4.2: grasps and their location on the contour",
+                      figures["figure_4_2"],
+                      "Rendered closed grasps (MuJoCo, the nominal trial at the end of "
+                      "settling), spread over the plane, with arrows to their places.")]
+    if figures["failed_renders"]:
+        lines += ["Renders that failed: " + "; ".join(figures["failed_renders"]), ""]
+    lines += [_figure("Figure 4.3: precision vs. filtering threshold", figures["figure_4_3"],
+                      "Mean precision ± standard deviation over the splits where it is defined, "
+                      "with the thesis' Table A.1 as hollow squares."), ""]
+
+    # -- timing and files
+    timing = {c: result.seconds_per_split(c, energy) for c in cfg.classifiers}
+    seconds = provenance["seconds"]
+    lines += ["## Timing", "",
+              f"Mean fit-and-predict seconds per split at energy={energy:g}: "
+              + ", ".join(f"{k} {v:.4f} s" for k, v in timing.items())
+              + " (thesis: GP 1.07 s, LR 0.171 s, on its own hardware).", "",
+              "Stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + ".", "",
+              "## Files", "",
+              "- `dataset/`: the generated dataset (`graspsim generate`'s manifest and shards)",
+              "- `figures/`: every figure as PNG and PDF",
+              "- `tables/`: Table 4.1, Table A.1, TPR at FPR, and the side-by-side tables",
+              "- `experiment/`: `graspsim evaluate`'s output: every record, `run.json`",
+              "- `findings.json`: the findings with their numbers",
+              "- `reproduce.json`: configs, versions, timings", ""]
+    return "\n".join(lines)
