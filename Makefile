@@ -5,6 +5,9 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# Offscreen rendering without a display (figures, graspsim render): Mesa's EGL, no GPU needed.
+export MUJOCO_GL ?= egl
+
 .PHONY: run test install lint clean
 
 $(PY):
@@ -18,7 +21,7 @@ $(STAMP): $(PY) pyproject.toml
 install: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/graspsim objects build
+	$(VENV)/bin/graspsim reproduce --config experiments/thesis.toml --out runs/thesis
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 --durations=15
