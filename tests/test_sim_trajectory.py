@@ -75,7 +75,8 @@ def test_perturbations_are_seeded_and_of_the_stated_size():
     many = [perturbation(np.random.default_rng([0, i]), cfg) for i in range(400)]
     offsets = np.array([p["offset"] for p in many])
     assert np.std(offsets) == pytest.approx(0.003, rel=0.1)
-    assert np.mean([p["angle_deg"] for p in many]) == pytest.approx(2 * np.sqrt(2 / np.pi), rel=0.15)
+    mean_angle = np.mean([p["angle_deg"] for p in many])  # |N(0, 2 deg)| has mean 2 sqrt(2/pi)
+    assert mean_angle == pytest.approx(2 * np.sqrt(2 / np.pi), rel=0.15)
     masses = np.array([p["mass_factor"] for p in many])
     assert 0.85 <= masses.min() and masses.max() <= 1.15
 

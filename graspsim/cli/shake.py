@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import tomllib
 from pathlib import Path
 
 from graspsim.cli.common import add_grasp_arguments, grasp_from_args
 from graspsim.errors import ConfigError
+from graspsim.tomlfile import read_toml
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -32,12 +32,7 @@ def load_shake_config(path: Path | None):
 
     if path is None:
         return ShakeConfig()
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such config file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from exc
+    data = read_toml(path)
     return ShakeConfig.from_dict(data.get("shake", data))
 
 

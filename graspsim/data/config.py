@@ -28,13 +28,13 @@ import dataclasses
 import hashlib
 import json
 import numbers
-import tomllib
 from pathlib import Path
 
 from graspsim.errors import ConfigError
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.sampling import SamplerConfig
 from graspsim.sim.scene import SceneSettings
+from graspsim.tomlfile import read_toml
 
 TABLES = ("dataset", "sampler", "shake")
 
@@ -117,7 +117,9 @@ class GenerateConfig:
         """From a parsed TOML document (or :meth:`to_dict`'s output)."""
         if not isinstance(document, dict):
             raise ConfigError(f"{where}: expected tables {list(TABLES)}")
-        unknown = sorted(set(document) - set(TABLES))
+        # an [evaluate] table belongs to the experiment (graspsim evaluate / reproduce), so one
+        # file can configure the whole pipeline
+        unknown = sorted(set(document) - set(TABLES) - {"evaluate"})
         if unknown:
             raise ConfigError(f"{where}: unknown table(s) or key(s) {unknown}; known tables are "
                               f"{[f'[{t}]' for t in TABLES]}")
@@ -162,14 +164,7 @@ class GenerateConfig:
 
 def load_config(path: str | Path) -> GenerateConfig:
     """Read a generation config from a TOML file (see the module docstring)."""
-    path = Path(path)
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
-    return GenerateConfig.from_dict(document, where=str(path))
+    return GenerateConfig.from_dict(read_toml(path), where=str(path))
 
 
 # -- checks -------------------------------------------------------------------------------------

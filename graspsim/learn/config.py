@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -19,6 +18,7 @@ from pathlib import Path
 from graspsim.errors import ConfigError
 from graspsim.learn.classifiers import CLASSIFIER_LABELS
 from graspsim.learn.filtering import UNDEFINED_PRECISION_POLICIES
+from graspsim.tomlfile import read_toml
 
 #: The thesis' table settings (Table 4.1 and A.1: binSize=30, energy=30).
 THESIS_BIN_SIZE = 30
@@ -165,18 +165,20 @@ def config_from_mapping(settings: Mapping, *, where: str = "config") -> Experime
 def load_config(path: str | Path) -> ExperimentConfig:
     """Read a TOML config: its ``[evaluate]`` table, or its top-level keys if it has none."""
     path = Path(path)
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+    return config_from_document(read_toml(path), where=str(path))
+
+
+def config_from_document(document: dict, where: str = "config") -> ExperimentConfig:
+    """The experiment of a parsed TOML document: its ``[evaluate]`` table, or its top-level keys
+    if it has none (a file of pipeline tables and no [evaluate] gets the thesis' grid)."""
     if "evaluate" in document:
         settings = document["evaluate"]
         if not isinstance(settings, dict):
-            raise ConfigError(f"{path}: 'evaluate' must be a table ([evaluate])")
-        return config_from_mapping(settings, where=f"{path} [evaluate]")
-    return config_from_mapping(document, where=str(path))
+            raise ConfigError(f"{where}: 'evaluate' must be a table ([evaluate])")
+        return config_from_mapping(settings, where=f"{where} [evaluate]")
+    if {"dataset", "sampler", "shake"} & set(document):
+        return ExperimentConfig()
+    return config_from_mapping(document, where=where)
 
 
 def _is_none(value) -> bool:

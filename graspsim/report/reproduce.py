@@ -45,13 +45,13 @@ import shutil
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from graspsim.errors import ConfigError, GraspsimError
 from graspsim.paths import EXPERIMENTS_DIR
+from graspsim.tomlfile import read_toml
 
 THESIS_CONFIG = EXPERIMENTS_DIR / "thesis.toml"
 QUICK_CONFIG = EXPERIMENTS_DIR / "quick.toml"
@@ -86,23 +86,12 @@ def load_settings(config: str | Path | None = None, *, quick: bool = False,
                   workers: int | None = None) -> ReproduceSettings:
     """Read the generation config and its optional ``[evaluate]`` table; apply ``--quick``."""
     from graspsim.data import GenerateConfig
-    from graspsim.learn import ExperimentConfig, config_from_mapping
+    from graspsim.learn.config import config_from_document
 
     path = Path(config) if config is not None else (QUICK_CONFIG if quick else THESIS_CONFIG)
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
-    evaluate = document.pop("evaluate", None)
+    document = read_toml(path)
     generate = GenerateConfig.from_dict(document, where=str(path))
-    if evaluate is None:
-        experiment = ExperimentConfig()
-    elif not isinstance(evaluate, dict):
-        raise ConfigError(f"{path}: 'evaluate' must be a table ([evaluate])")
-    else:
-        experiment = config_from_mapping(evaluate, where=f"{path} [evaluate]")
+    experiment = config_from_document(document, where=str(path))
     if quick:
         n = max(generate.dataset.grasps_per_object, QUICK_GRASPS_PER_OBJECT)
         generate = generate.replace_dataset(grasps_per_object=n)

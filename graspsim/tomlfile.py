@@ -1,0 +1,19 @@
+"""Reading graspsim's TOML configs, with errors that name the file and the problem."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from graspsim.errors import ConfigError
+
+
+def read_toml(path: str | Path) -> dict:
+    """The parsed document of a TOML file; ConfigError if it cannot be read or parsed."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
