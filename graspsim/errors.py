@@ -1,5 +1,7 @@
 """Errors that graspsim raises for bad input, each naming the problem and the fix."""
 
+import dataclasses
+
 
 class GraspsimError(Exception):
     """Base class: a problem with the user's input or environment, with a message saying the fix.
@@ -21,3 +23,11 @@ class MeshError(GraspsimError, ValueError):
 
 class ConfigError(GraspsimError, ValueError):
     """A malformed configuration: unknown key, bad value or wrong type."""
+
+
+def refuse_unknown_keys(data, cls, what: str) -> None:
+    """ConfigError naming the keys of ``data`` that are not fields of dataclass ``cls``."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"unknown {what} setting(s) {unknown}: known are {sorted(known)}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from graspsim.errors import ConfigError
+from graspsim.errors import ConfigError, refuse_unknown_keys
 from graspsim.sim.scene import SceneSettings
 
 
@@ -100,16 +100,13 @@ class ShakeConfig:
     @classmethod
     def from_dict(cls, data: dict) -> ShakeConfig:
         """A config from plain values (TOML/JSON); unknown keys are refused by name."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown shake setting(s) {unknown}: known are {sorted(known)}")
+        refuse_unknown_keys(data, cls, "shake")
         data = dict(data)
         if "scene" in data:
             scene = data["scene"]
-            sknown = {f.name for f in dataclasses.fields(SceneSettings)}
-            if not isinstance(scene, dict) or set(scene) - sknown:
-                raise ConfigError(f"unknown scene setting(s): known are {sorted(sknown)}")
+            if not isinstance(scene, dict):
+                raise ConfigError("scene must be a table of scene settings ([shake.scene])")
+            refuse_unknown_keys(scene, SceneSettings, "scene")
             data["scene"] = SceneSettings(**scene)
         return cls(**data)
 

@@ -34,7 +34,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from graspsim.errors import ConfigError, GraspsimError
+from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
 from graspsim.sim.closed import ClosedGrasp
 from graspsim.sim.grasp import Grasp
 from graspsim.sim.rollout import TrialRunner
@@ -82,10 +82,7 @@ class SamplerConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> SamplerConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown sampler setting(s) {unknown}: known are {sorted(known)}")
+        refuse_unknown_keys(data, cls, "sampler")
         data = dict(data)
         if "curl_range" in data:
             data["curl_range"] = tuple(float(v) for v in data["curl_range"])
