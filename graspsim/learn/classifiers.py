@@ -49,7 +49,23 @@ def _fit_inputs(estimator, X, y):
     return X, y, classes
 
 
-class GlobalGPClassifier(ClassifierMixin, BaseEstimator):
+class _PipelinePrediction:
+    """``predict_proba`` and ``predict`` of an estimator whose fitted model is ``pipeline_``."""
+
+    def predict_proba(self, X) -> np.ndarray:
+        """``X : (n, d)`` -> ``(n, n_classes)`` probabilities, columns in ``classes_`` order."""
+        check_is_fitted(self, "pipeline_")
+        X = validate_data(self, X, dtype=np.float64, reset=False)
+        return self.pipeline_.predict_proba(X)
+
+    def predict(self, X) -> np.ndarray:
+        """Most probable class of each row of ``X : (n, d)`` -> ``(n,)``."""
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
+
+
+
+class GlobalGPClassifier(_PipelinePrediction, ClassifierMixin, BaseEstimator):
     """Global GP: ``StandardScaler -> PCA(n_components) -> GaussianProcessClassifier``.
 
     The thesis reduces the 11 metrics to two principal components because a GP is expensive in
@@ -119,19 +135,8 @@ class GlobalGPClassifier(ClassifierMixin, BaseEstimator):
         self.classes_ = self.pipeline_.classes_
         return self
 
-    def predict_proba(self, X) -> np.ndarray:
-        """``X : (n, d)`` -> ``(n, n_classes)`` probabilities, columns in ``classes_`` order."""
-        check_is_fitted(self, "pipeline_")
-        X = validate_data(self, X, dtype=np.float64, reset=False)
-        return self.pipeline_.predict_proba(X)
 
-    def predict(self, X) -> np.ndarray:
-        """Most probable class of each row of ``X : (n, d)`` -> ``(n,)``."""
-        proba = self.predict_proba(X)
-        return self.classes_[np.argmax(proba, axis=1)]
-
-
-class GlobalLogisticRegression(ClassifierMixin, BaseEstimator):
+class GlobalLogisticRegression(_PipelinePrediction, ClassifierMixin, BaseEstimator):
     """Global ridge logistic regression: ``StandardScaler -> LogisticRegression(C)`` (L2).
 
     Parameters
@@ -165,17 +170,6 @@ class GlobalLogisticRegression(ClassifierMixin, BaseEstimator):
         self.classes_ = self.pipeline_.classes_
         self.n_iter_ = self.pipeline_["ridge"].n_iter_
         return self
-
-    def predict_proba(self, X) -> np.ndarray:
-        """``X : (n, d)`` -> ``(n, n_classes)`` probabilities, columns in ``classes_`` order."""
-        check_is_fitted(self, "pipeline_")
-        X = validate_data(self, X, dtype=np.float64, reset=False)
-        return self.pipeline_.predict_proba(X)
-
-    def predict(self, X) -> np.ndarray:
-        """Most probable class of each row of ``X : (n, d)`` -> ``(n,)``."""
-        proba = self.predict_proba(X)
-        return self.classes_[np.argmax(proba, axis=1)]
 
 
 class LocalLogisticRegression(ClassifierMixin, BaseEstimator):
