@@ -64,7 +64,6 @@ class _PipelinePrediction:
         return self.classes_[np.argmax(proba, axis=1)]
 
 
-
 class GlobalGPClassifier(_PipelinePrediction, ClassifierMixin, BaseEstimator):
     """Global GP: ``StandardScaler -> PCA(n_components) -> GaussianProcessClassifier``.
 
