@@ -39,14 +39,19 @@ def _quat_from_columns(x, y, z) -> np.ndarray:
     return quat
 
 
-def free_closing(duration: float = 1.6) -> dict:
+def free_closing(duration: float = 1.6, options=None) -> dict:
     """Close all fingers from open with nothing in the way (spread 0, wrist still).
+
+    ``options``: an object with ``apply(opt)`` (``graspsim.sim.SceneSettings``) that sets the
+    physics options to measure with; None keeps ``barrett.xml``'s own.
 
     Returns time (T,) s, proximal and distal (T, 3) rad, closing_time (s, first time every joint is
     within 0.01 rad of its closed limit, None if never), the final fingertips (3, 3) metres in the
     palm frame (the wrist is at the origin), and warnings.
     """
     hand = BarrettHand.load()
+    if options is not None:
+        options.apply(hand.model.opt)
     m, d = hand.model, mujoco.MjData(hand.model)
     hand.set_configuration(d, spread=0.0, proximal=np.zeros(3), distal=np.zeros(3))
     d.ctrl[hand.finger_ctrl_ids] = FINGER_CLOSE
@@ -67,8 +72,11 @@ def free_closing(duration: float = 1.6) -> dict:
             "fingertips": hand.fingertips(d), "warnings": warnings_raised(d)}
 
 
-def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: float = 1.5) -> dict:
+def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: float = 1.5,
+                    options=None) -> dict:
     """Close one finger onto a fixed block and read the force on its distal link.
+
+    ``options`` as for :func:`free_closing`.
 
     The block's face is placed where the fingertip reaches at proximal = ``contact_angle`` rad
     (distal = 1/3 of it), facing the fingertip's direction of travel there, so the finger squeezes
@@ -102,6 +110,8 @@ def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: fl
                                     quat=_quat_from_columns(normal, side, np.cross(normal, side)))
     block.add_geom(name="block", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.03, 0.03])
     m = spec.compile()
+    if options is not None:
+        options.apply(m.opt)
     d = mujoco.MjData(m)
     hand = BarrettHand(m)
     hand.set_configuration(d, spread=0.0, proximal=np.zeros(3), distal=np.zeros(3))

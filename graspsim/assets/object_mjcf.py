@@ -17,7 +17,14 @@ import numpy as np
 #: pinch axis; torsional and rolling coefficients are MuJoCo's defaults. solref/solimp are the
 #: Barrett pads' (models/barrett/README.md): a stiff, hard contact (4 ms time constant, the
 #: stiffest a 2 ms step allows), so that the pads' parameters still hold when the object's win.
-COLLISION_DEFAULTS = 'condim="4" priority="1" solref="0.004 1" solimp="0.95 0.99 0.001"'
+#: ``graspsim validate`` builds its rigs from these same values.
+CONTACT = {"condim": 4, "priority": 1, "solref": (0.004, 1.0), "solimp": (0.95, 0.99, 0.001)}
+#: Torsional (m) and rolling (m) friction coefficients written beside the sliding one.
+TORSIONAL_FRICTION = 0.005
+ROLLING_FRICTION = 0.0001
+COLLISION_DEFAULTS = (f'condim="{CONTACT["condim"]}" priority="{CONTACT["priority"]}" '
+                      f'solref="{CONTACT["solref"][0]:g} {CONTACT["solref"][1]:g}" '
+                      f'solimp="{" ".join(f"{v:g}" for v in CONTACT["solimp"])}"')
 
 
 def _f(values) -> str:
@@ -31,6 +38,7 @@ def model_xml(name: str, mesh_file: str, part_files: list[str], mass: float, com
     Mass and inertia are explicit (``<inertial>``) from the watertight mesh, so the overlapping
     hulls contribute none; the geoms carry ``density="0"``/``mass="0"`` to say so.
     """
+    friction_attr = f"{friction:.6g} {TORSIONAL_FRICTION:g} {ROLLING_FRICTION:g}"
     full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
             inertia[1, 2]]
     assets = [f'    <mesh name="{name}_visual" file={quoteattr(mesh_file)}/>']
@@ -49,7 +57,7 @@ def model_xml(name: str, mesh_file: str, part_files: list[str], mass: float, com
       <geom type="mesh" contype="0" conaffinity="0" group="2" mass="0"/>
     </default>
     <default class="{name}_collision">
-      <geom type="mesh" group="3" mass="0" friction="{friction:.6g} 0.005 0.0001"
+      <geom type="mesh" group="3" mass="0" friction="{friction_attr}"
             {COLLISION_DEFAULTS} rgba="0.5 0.5 0.5 0.3"/>
     </default>
   </default>

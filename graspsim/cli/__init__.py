@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "graspsim.cli.shake",
     "graspsim.cli.score",
     "graspsim.cli.hand",
+    "graspsim.cli.validate",
     "graspsim.cli.generate",
     "graspsim.cli.export",
     "graspsim.cli.evaluate",

@@ -31,6 +31,7 @@ from graspsim.assets.hand import BARRETT_XML, BarrettHand
 from graspsim.assets.kinematics import BODIES as HAND_BODIES
 from graspsim.assets.objects import ObjectModel
 from graspsim.assets.objects import load as load_object
+from graspsim.errors import ConfigError
 from graspsim.sim.grasp import quat_to_mat
 
 HAND_PREFIX = "barrett/"
@@ -54,6 +55,26 @@ class SceneSettings:
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     table_friction: float = 0.5
+
+    def apply(self, opt) -> None:
+        """Set these options on a compiled model's ``opt`` (an ``MjOption``), so that rigs
+        built outside the shake scene (``graspsim validate``) step with the scene's physics."""
+        opt.timestep = self.timestep
+        opt.impratio = self.impratio
+        opt.noslip_iterations = self.noslip_iterations
+        integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+                       "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+                       "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+                       "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+        cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
+                 "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+        try:
+            opt.integrator = integrators[self.integrator.lower()]
+            opt.cone = cones[self.cone.lower()]
+        except KeyError as exc:
+            raise ConfigError(f"[shake.scene] integrator must be one of {sorted(integrators)} "
+                              f"and cone one of {sorted(cones)}, got {self.integrator!r} / "
+                              f"{self.cone!r}") from exc
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,75 @@
+"""graspsim validate: the shake scene's physics against hand-solved answers (real MuJoCo)."""
+
+import json
+
+import pytest
+
+from graspsim.cli import main
+from graspsim.sim import ShakeConfig, rigs
+from graspsim.sim.scene import SceneSettings
+from graspsim.sim.validate import Check, shake_peak, validate
+
+
+@pytest.fixture(scope="module")
+def report():
+    return validate()
+
+
+def test_every_check_passes_with_the_scene_settings(report):
+    failed = [c.to_dict() for c in report.checks if not c.passed]
+    assert report.passed, failed
+    names = [c.name for c in report.checks]
+    assert sum(n.startswith("pinch_static") for n in names) == 6
+    assert sum(n.startswith("pinch_accel") for n in names) == 6
+    assert sum(n.startswith("twist") for n in names) == 2
+    assert {"hand_creep 0.5kg 10s", "hand_accel_lag", "closing_time"} <= set(names)
+
+
+def test_pinch_threshold_is_coulombs_within_a_few_percent(report):
+    for c in report.checks:
+        if c.name.startswith(("pinch", "twist")):
+            assert abs(c.measured / c.expected - 1.0) < 0.03, c.to_dict()
+
+
+def test_the_accelerating_pinch_uses_the_shake_peak():
+    accel, speed = shake_peak(ShakeConfig())
+    assert accel == pytest.approx(0.05 * (4 * 3.141592653589793) ** 2)
+    assert speed == pytest.approx(0.05 * 4 * 3.141592653589793)
+
+
+def test_a_soft_friction_setting_fails_the_checks():
+    # MuJoCo's default impratio (1) lets pinched objects creep at any load
+    soft = validate(ShakeConfig(scene=SceneSettings(impratio=1.0)))
+    failed = {c.name for c in soft.checks if not c.passed}
+    assert not soft.passed
+    assert "hand_creep 0.5kg 10s" in failed
+    assert any(n.startswith("twist") for n in failed)
+    assert any(n.startswith("pinch_accel") for n in failed)
+
+
+def test_an_overloaded_pinch_slips_and_a_light_one_holds():
+    settings, pad = SceneSettings(), rigs.Pad.barrett_distal()
+    limit = 2 * 0.6 * 5.0 / rigs.GRAVITY
+    assert rigs.pinch_slip(settings, 0.6, 5.0, 0.9 * limit, pad) < 1e-3
+    assert rigs.pinch_slip(settings, 0.6, 5.0, 1.1 * limit, pad) > 1e-2
+
+
+def test_check_rules():
+    assert Check("a", 1.05, 1.0, 0.1, "kg").passed
+    assert not Check("a", 1.2, 1.0, 0.1, "kg").passed
+    assert Check("b", 0.5, 1.0, 0.0, "mm", kind="max").passed
+    assert not Check("b", 1.5, 1.0, 0.0, "mm", kind="max").passed
+    assert not Check("c", float("nan"), 1.0, 0.1, "kg").passed
+
+
+def test_cli_json(capsys, tmp_path):
+    assert main(["validate", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["passed"] is True
+    for check in out["checks"]:
+        assert set(check) >= {"name", "measured", "expected", "tolerance", "unit", "passed"}
+        assert isinstance(check["measured"], float) and isinstance(check["expected"], float)
+    bad = tmp_path / "soft.toml"
+    bad.write_text("[shake.scene]\nimpratio = 1.0\n")
+    assert main(["validate", "--config", str(bad)]) == 1
+    assert "failed:" in capsys.readouterr().out
