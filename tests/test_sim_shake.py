@@ -35,7 +35,33 @@ def test_fingers_closing_beside_the_object_fail_every_trial(name):
     result = shake(reference_grasp(name, "beside"), trials=10, seed=0)
     assert result.statuses["failure"] == 10
     assert result.success_rate == 0.0 and result.label is False
-    assert all("not off the table" in t.reason for t in result.trials)
+    assert all(t.failure_mode == "never_lifted" and t.failure_phase == "lift"
+               and t.failure_time is None for t in result.trials)
+    assert all(t.reason.startswith("never lifted") for t in result.trials)
+
+
+@pytest.mark.slow
+def test_failure_reasons_say_how_and_when():
+    line_end = 7.5  # s: the default protocol's length
+    heavy = shake(reference_grasp("cereal_box", "palm_face"), trials=6, seed=1,
+                  config=ShakeConfig(mass_scale=10.0))
+    modes = {t.failure_mode for t in heavy.trials}
+    assert modes <= {"never_lifted", "dropped_lift"} and "dropped_lift" in modes
+    for t in heavy.trials:
+        if t.failure_mode == "dropped_lift":
+            assert 2.0 <= t.failure_time <= 3.0 and "during the lift" in t.reason
+    shaken = shake(reference_grasp("cereal_box", "palm_face"), trials=6, seed=1,
+                   config=ShakeConfig(mass_scale=4.0))
+    assert any(t.failure_mode == "dropped_shake" for t in shaken.trials)
+    pinch = shake(reference_grasp("cereal_box", "top_pinch"), trials=6, seed=1)
+    slipped = [t for t in pinch.trials if t.failure_mode == "slipped"]
+    assert slipped
+    for t in shaken.trials + slipped:
+        assert t.failure_phase in ("shake_x", "shake_y", "shake_z", "twist", "hold")
+        assert 3.0 <= t.failure_time <= line_end
+        assert f"shake along {t.failure_phase[-1]}" in t.reason or t.failure_phase in t.reason
+    assert all(t.failure_mode == "" and t.failure_time is None
+               for t in pinch.trials if t.success)
 
 
 @pytest.mark.slow

@@ -91,6 +91,12 @@ _COLUMNS: list[tuple] = [
     ("label", _B, "", "success_rate >= [shake] success_threshold; null without a valid trial"),
     ("trial_status", _LS, "", "per trial: success, failure, unstable or invalid", "expand"),
     ("trial_reason", _LS, "", "per trial: why it is not a success", "expand"),
+    ("trial_failure_mode", _LS, "", "per trial: never_lifted, dropped_lift, dropped_shake or "
+     "slipped (empty unless failure)", "expand"),
+    ("trial_failure_phase", _LS, "", "per trial: the phase it failed in: lift, shake_x, "
+     "shake_y, shake_z, twist or hold (empty unless failure)", "expand"),
+    ("trial_failure_time", _LF, "s", "per trial: when it was lost or slipped past the limit for "
+     "good (null unless dropped or slipped)", "expand"),
     *[(f"trial_slip_{phase}_{kind}", _LF, unit, f"per trial: object slip in the palm over the "
        f"{phase} phase{'s' if phase == 'total' else ''} ({kind})", "expand")
       for phase in ("close", "lift", "shake", "total")
@@ -132,7 +138,7 @@ NULLABLE_WHEN_OK = ("trial_slip_close_translation", "trial_slip_close_rotation",
                     "trial_slip_lift_translation", "trial_slip_lift_rotation",
                     "trial_slip_shake_translation", "trial_slip_shake_rotation",
                     "trial_slip_total_translation", "trial_slip_total_rotation",
-                    "trial_tracking_error")
+                    "trial_tracking_error", "trial_failure_time")
 
 
 def schema(metadata: dict[str, str] | None = None) -> pa.Schema:
@@ -217,7 +223,10 @@ def _shake_fields(result) -> dict:
            "success_rate": _num(result.success_rate),
            "label": None if result.label is None else bool(result.label),
            "trial_status": [t.status for t in trials],
-           "trial_reason": [t.reason for t in trials]}
+           "trial_reason": [t.reason for t in trials],
+           "trial_failure_mode": [t.failure_mode for t in trials],
+           "trial_failure_phase": [t.failure_phase for t in trials],
+           "trial_failure_time": [_num(t.failure_time) for t in trials]}
     for phase in ("close", "lift", "shake", "total"):
         slips = [getattr(t, f"slip_{phase}") for t in trials]
         out[f"trial_slip_{phase}_translation"] = [_pair(s, 0) for s in slips]

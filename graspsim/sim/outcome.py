@@ -15,9 +15,11 @@ import dataclasses
 import numpy as np
 
 from graspsim.sim.config import ShakeConfig
-from graspsim.sim.trajectory import Timeline
+from graspsim.sim.trajectory import Timeline, segments
 
 STATUSES = ("success", "failure", "unstable", "invalid")
+#: How a failed trial failed (TrialOutcome.failure_mode); see :func:`_failure`.
+FAILURE_MODES = ("never_lifted", "dropped_lift", "dropped_shake", "slipped")
 
 
 @dataclasses.dataclass
@@ -29,7 +31,10 @@ class TrialOutcome:
     largest distance (m) between commanded and actual palm position while shaking. A trial
     whose object is on the table or out of the hand when the lift ends is not shaken (it has
     failed for good): its ``slip_shake`` and ``tracking_error`` are None and
-    ``simulated_seconds`` says where it stopped. Invalid and unstable trials carry None slips."""
+    ``simulated_seconds`` says where it stopped. Invalid and unstable trials carry None slips.
+    A failure says how (``failure_mode``: never_lifted, dropped_lift, dropped_shake, slipped),
+    in which phase (``failure_phase``: lift, shake_x, shake_y, shake_z, twist, hold) and when
+    (``failure_time``, s; None for never_lifted); the three are empty for other statuses."""
 
     status: str
     reason: str = ""
@@ -45,6 +50,9 @@ class TrialOutcome:
     max_object_speed: float = 0.0
     warnings: dict[str, int] = dataclasses.field(default_factory=dict)
     perturbation: dict = dataclasses.field(default_factory=dict)
+    failure_mode: str = ""
+    failure_phase: str = ""
+    failure_time: float | None = None
 
     @property
     def valid(self) -> bool:
@@ -119,15 +127,91 @@ def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_comman
         object_height_gain=gain, contacts_end=links, deepest_penetration=deepest,
         tracking_error=tracking, max_object_speed=max_speed,
         simulated_seconds=len(sensordata) * line.dt)
-    if on_table or gain < config.min_lift:
-        outcome.reason = "the object is not off the table" + (
-            " (it stayed or fell on the table)" if on_table else "")
-    elif not touching:
-        outcome.reason = "the hand no longer touches the object (dropped)"
+    if on_table or gain < config.min_lift or not touching:
+        held_at_end = False
     elif total[0] >= config.max_slip or total[1] >= config.max_rotation:
-        outcome.reason = (f"the object slipped {1000 * total[0]:.0f} mm / {total[1]:.0f} deg in "
-                          f"the hand (limits {1000 * config.max_slip:.0f} mm / "
-                          f"{config.max_rotation:.0f} deg)")
+        held_at_end = True
     else:
         outcome.status = "success"
+        return outcome
+    mode, phase, when, reason = _failure(sensor, sensordata, world[:, 2] - rest_height, pos,
+                                         quat, line, config, shaken, held_at_end)
+    outcome.failure_mode, outcome.failure_phase = mode, phase
+    outcome.failure_time, outcome.reason = when, reason
     return outcome
+
+
+def _lost(sensor, sensordata: np.ndarray, gain: np.ndarray, config: ShakeConfig) -> np.ndarray:
+    """(T,) True where the object is not held up: on the table, untouched, or below min_lift."""
+    on_table = sensor(sensordata, "object_table")[:, 0] > 0
+    touched = sensor(sensordata, "hand_object")[:, 0] > 0
+    return on_table | ~touched | (gain < config.min_lift)
+
+
+def _run_start(flags: np.ndarray) -> int:
+    """Index where the final run of True values in ``flags`` (whose last value is True) begins."""
+    false = np.flatnonzero(~flags)
+    return int(false[-1]) + 1 if len(false) else 0
+
+
+def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeConfig,
+             shaken: bool, held_at_end: bool) -> tuple[str, str, float | None, str]:
+    """(failure mode, phase, time s, reason) of a failed trial: when and how it failed.
+
+    The outcome rule itself looks at the last step only (:func:`evaluate`); this explains it.
+    Modes (:data:`FAILURE_MODES`): ``never_lifted`` (the object never rose ``min_lift`` off the
+    table during the lift), ``dropped_lift`` (it rose, then was lost for good before the lift
+    ended), ``dropped_shake`` (lost for good after the lift: ``phase`` names the segment,
+    shake_x/y/z, twist or hold), ``slipped`` (held at the end, but moved beyond ``max_slip`` /
+    ``max_rotation`` in the palm: ``phase`` names the segment where it went past for good).
+    "For good": the time is the start of the final run of lost (or beyond-limit) steps.
+    """
+    dt = line.dt
+    lift0, lift1 = line.start("lift"), line.stop("lift")
+    if held_at_end:
+        trans = np.linalg.norm(pos[lift0:] - pos[lift0], axis=1)
+        rot = _quat_angle_deg(quat[lift0], quat[lift0:])
+        k = lift0 + _run_start((trans >= config.max_slip) | (rot >= config.max_rotation))
+        phase = "lift" if k < lift1 else _segment(k, line, config)
+        return ("slipped", phase, k * dt,
+                f"the object slipped {1000 * trans[-1]:.0f} mm / {rot[-1]:.0f} deg in the hand "
+                f"(limits {1000 * config.max_slip:.0f} mm / {config.max_rotation:.0f} deg), past "
+                f"them from {k * dt:.2f} s ({_words(phase)})")
+    lost = _lost(sensor, sensordata, gain, config)
+    stop = min(lift1, len(lost))
+    if not (~lost[lift0:stop]).any():
+        on_table = sensor(sensordata[stop - 1], "object_table")[0] > 0
+        highest = max(float(gain[lift0:stop].max()), 0.0) if stop > lift0 else 0.0
+        where = "on the table" if on_table else "out of the hand"
+        return ("never_lifted", "lift", None,
+                f"never lifted: it never rose {1000 * config.min_lift:.0f} mm clear of the "
+                f"table in the hand while the hand rose (it rose {1000 * highest:.0f} mm at "
+                f"most and was {where} when the lift ended)")
+    k = _run_start(lost)
+    when = k * dt
+    if k < lift1 or not shaken:
+        return ("dropped_lift", "lift", when,
+                f"dropped during the lift at {when:.2f} s ({_how(sensor, sensordata, k)})")
+    phase = _segment(k, line, config)
+    return ("dropped_shake", phase, when,
+            f"dropped while shaking ({_words(phase)}) at {when:.2f} s "
+            f"({_how(sensor, sensordata, k)})")
+
+
+def _words(phase: str) -> str:
+    return f"shake along {phase[6:]}" if phase.startswith("shake_") else phase
+
+
+def _segment(step: int, line: Timeline, config: ShakeConfig) -> str:
+    for name, start, stop in segments(config, line):
+        if start <= step < stop:
+            return name
+    return "hold"
+
+
+def _how(sensor, sensordata: np.ndarray, k: int) -> str:
+    if sensor(sensordata[k], "object_table")[0] > 0:
+        return "it fell onto the table"
+    if sensor(sensordata[k], "hand_object")[0] <= 0:
+        return "the hand lost contact"
+    return "it sank below the lift height"

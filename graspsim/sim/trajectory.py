@@ -52,6 +52,19 @@ def timeline(config: ShakeConfig, dt: float) -> Timeline:
     return Timeline(dt, phases)
 
 
+def segments(config: ShakeConfig, line: Timeline) -> list[tuple[str, int, int]]:
+    """The trial after the lift as named step ranges [start, stop): ``shake_x``, ``shake_y``,
+    ``shake_z`` (one per shake axis, in order), ``twist`` and ``hold`` (outcome reasons say in
+    which of them an object was lost)."""
+    s0, s1 = line.phases["shake"]
+    per_axis = (s1 - s0) // max(len(config.shake_axes), 1)
+    out = [(f"shake_{axis}", s0 + i * per_axis, s0 + (i + 1) * per_axis)
+           for i, axis in enumerate(config.shake_axes)]
+    if out:
+        out[-1] = (out[-1][0], out[-1][1], s1)
+    return out + [("twist", *line.phases["twist"]), ("hold", *line.phases["hold"])]
+
+
 def smooth_ramp(n: int) -> np.ndarray:
     """(n,) 0 -> 1 with zero slope at both ends (half a cosine)."""
     if n <= 1:
