@@ -10,6 +10,7 @@ from graspsim.sim import (
     SceneSettings,
     ShakeConfig,
     reference_grasp,
+    reference_grasps,
     shake,
     shake_scene,
 )
@@ -125,3 +126,48 @@ def test_closed_state_of_a_wrap_has_the_fingers_on_the_can():
 def test_scene_is_compiled_once_and_reused():
     assert shake_scene("soda_can") is shake_scene("soda_can")
     assert shake_scene("soda_can") is not shake_scene("soda_can", SceneSettings(impratio=10.0))
+
+
+@pytest.mark.parametrize("name", ["cd_case", "remote"])
+def test_flat_objects_rest_on_a_riser_in_the_shake_scene(name):
+    """The riser stands on the table under the com; the object rests on it without moving."""
+    import mujoco
+
+    scene = shake_scene(name)
+    obj = scene.object
+    riser = scene.model.geom("riser")
+    assert np.allclose(2 * riser.size, obj.riser)
+    assert int(riser.bodyid[0]) == scene.model.body("support").id
+    assert scene.support_geoms == {scene.table_geom, riser.id}
+    top = float(riser.pos[2] + riser.size[2])
+    assert top == pytest.approx(obj.riser[2])
+    assert scene.model.qpos0[scene.object_qpos][2] == pytest.approx(obj.resting_pos[2] + top)
+    data = mujoco.MjData(scene.model)
+    mujoco.mj_forward(scene.model, data)
+    start = data.xpos[scene.object_body].copy()
+    for _ in range(500):
+        mujoco.mj_step(scene.model, data)
+    assert np.linalg.norm(data.xpos[scene.object_body] - start) < 1e-3
+    assert scene.sensor(data.sensordata, "object_table")[0] > 0  # resting on the riser
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["cd_case", "cereal_box", "coil", "pitcher", "remote",
+                                  "soap_dispenser", "soda_can", "water_bottle", "martini_glass"])
+def test_every_reference_grasp_behaves_as_expected(name):
+    """'hold' references hold in at least 9 of 10 trials, 'fail' ones in at most 5 (seed 0).
+
+    The CD case's edge_pinch is the exception, kept as filed: its open fingertips land on the
+    case's top corners (contact normals about 68 degrees below the horizontal), where lifting
+    would need a friction coefficient of about 2.5 against the pads' 0.8.
+    """
+    for grasp in reference_grasps(name):
+        result = shake(grasp, trials=10, seed=0)
+        held = sum(t.success for t in result.trials)
+        assert result.statuses["unstable"] == 0 and result.statuses["invalid"] == 0
+        if (name, grasp.name) == ("cd_case", "edge_pinch"):
+            assert held <= 5  # the known miss: see the docstring
+        elif grasp.expect == "hold":
+            assert held >= 9, (grasp.name, [t.reason for t in result.trials])
+        else:
+            assert held <= 5, (grasp.name, held)

@@ -33,6 +33,9 @@ class ObjectSpec:
     size_mm : (3,) the stated outer size in the design frame (x, y, z), millimetres; the mesh's
         bounding box must match it within 5%.
     notes : derivation log entries for the object's README, in order.
+    riser : None, or (x, y, z) metres: the object is presented on a box post of this size
+        standing on the table, centred under its centre of mass (its resting pose rises by z),
+        so that fingers can close under the edges of a flat object (see :data:`RISER_NOTE`).
     """
 
     name: str
@@ -45,6 +48,7 @@ class ObjectSpec:
     notes: tuple[str, ...] = ()
     decomposition: DecompositionParams = DecompositionParams()
     rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
+    riser: tuple[float, float, float] | None = None
 
     @property
     def friction(self) -> float:
@@ -54,6 +58,15 @@ class ObjectSpec:
     def graspit_mu(self) -> float:
         return GRASPIT_MU[self.graspit_material]
 
+
+#: Why the flat objects stand on a riser (their READMEs' derivation logs quote it).
+RISER_NOTE = (
+    "Presented on a riser: lying on the table, a flat object's edges leave the fingertips no "
+    "room to pass under them (the table is in the way), and physical grasp tests raise flat "
+    "objects on a stand or post for the same reason. The riser is a box post narrower than the "
+    "object, centred under its centre of mass, so the fingers close around the overhanging "
+    "edges; the object's frame and grasps are unchanged, the whole object is only raised by the "
+    "riser's height.")
 
 FINE = DecompositionParams(threshold=0.03)  # thin, curved parts: coil wire, pitcher handle
 
@@ -66,8 +79,12 @@ CATALOG: dict[str, ObjectSpec] = {
             ("Size: a standard jewel case is 142 x 125 x 10 mm (ECMA-130 packaging).",
              "Mass 0.10 kg: a case with its disc and booklet (about 80 g + 16 g).",
              "Edges rounded by 1.5 mm: the real case's edges are not sharp, and sharp hull "
-             "corners make stiff contacts."),
+             "corners make stiff contacts.",
+             "Riser 60 x 60 x 60 mm (below): the three-finger grasp under the edges (reference "
+             "'tripod') held 0 of 10 trials flat on the table (never lifted) and 10 of 10 on the "
+             "riser (seed 0)."),
             rgba=(0.75, 0.85, 0.95, 0.6),
+            riser=(0.06, 0.06, 0.06),
         ),
         ObjectSpec(
             "cereal_box", shapes.cereal_box, 0.45, "cardboard", "wood", (190, 70, 270),
@@ -105,8 +122,12 @@ CATALOG: dict[str, ObjectSpec] = {
             "remote", shapes.remote, 0.12, "plastic", "plastic", (180, 50, 22),
             "TV remote lying flat",
             ("Rounded box 180 x 50 x 22 mm, edges rounded by 8 mm, as a common TV remote.",
-             "Mass 0.12 kg with two AA cells."),
+             "Mass 0.12 kg with two AA cells.",
+             "Riser 80 x 24 x 60 mm (below): the end pinch (reference 'end_pinch') held 0 of 10 "
+             "trials flat on the table (slipped) and 10 of 10 on the riser; the top wrap 5 and "
+             "9 of 10 (seed 0)."),
             rgba=(0.15, 0.15, 0.15, 1.0),
+            riser=(0.08, 0.024, 0.06),
         ),
         ObjectSpec(
             "soap_dispenser", shapes.soap_dispenser, 0.35, "plastic", "plastic", (75, 50, 185),

@@ -160,11 +160,16 @@ def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None) -
 # -- camera and drawing -----------------------------------------------------------------------
 
 
+def _body_names(model: mujoco.MjModel) -> set[str]:
+    return {model.body(b).name for b in range(model.nbody)}
+
+
 def _visible_corners(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """(8 n, 3) world corners of the bounding boxes of the drawn geoms off the world body
-    (the hand and the object; the table, a world geom, is left out)."""
+    """(8 n, 3) world corners of the bounding boxes of the drawn geoms of the hand and the
+    object (the table and riser, the static ``support`` body, are left out)."""
+    static = {0, model.body("support").id} if "support" in _body_names(model) else {0}
     geoms = [g for g in range(model.ngeom)
-             if model.geom_bodyid[g] != 0 and model.geom_group[g] in VISUAL_GROUPS
+             if model.geom_bodyid[g] not in static and model.geom_group[g] in VISUAL_GROUPS
              and model.geom_rgba[g, 3] > 0]
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     out = []

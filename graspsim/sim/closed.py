@@ -23,7 +23,7 @@ class ClosedGrasp:
     contact_points : (k, 3) world; contact_normals : (k, 3) unit, from the hand into the object
     (the direction the hand pushes); contact_forces : (k,) normal force, N; contact_links :
     (k,) the hand body of each contact ("palm", "f1_distal", ...); table_links : hand bodies
-    touching the table.
+    touching the table or the riser.
     """
 
     grasp: Grasp
@@ -77,7 +77,8 @@ def closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
     for i in range(data.ncon):
         c = data.contact[i]
         g1, g2 = int(c.geom[0]), int(c.geom[1])
-        if scene.table_geom in (g1, g2) and (g1 in hand_geoms or g2 in hand_geoms):
+        if (g1 in scene.support_geoms or g2 in scene.support_geoms) and (
+                g1 in hand_geoms or g2 in hand_geoms):
             hg = g1 if g1 in hand_geoms else g2
             table.add(model.body(int(model.geom_bodyid[hg])).name[len(prefix):])
             continue

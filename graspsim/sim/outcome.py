@@ -184,8 +184,8 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
         highest = max(float(gain[lift0:stop].max()), 0.0) if stop > lift0 else 0.0
         where = "on the table" if on_table else "out of the hand"
         return ("never_lifted", "lift", None,
-                f"never lifted: it never rose {1000 * config.min_lift:.0f} mm clear of the "
-                f"table in the hand while the hand rose (it rose {1000 * highest:.0f} mm at "
+                f"never lifted: it never rose {1000 * config.min_lift:.0f} mm above its rest "
+                f"in the hand while the hand rose (it rose {1000 * highest:.0f} mm at "
                 f"most and was {where} when the lift ended)")
     k = _run_start(lost)
     when = k * dt

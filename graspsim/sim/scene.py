@@ -3,8 +3,10 @@ the trial's outcome is read from. Composed with dm_control.mjcf, compiled once p
 setting, reused for every trial.
 
 World frame = table frame: the table top is z = 0, the object rests at its resting pose
-(``ObjectModel.resting_pos/quat``), so a grasp's palm pose in the world is
-``T_world_object @ grasp.pose``.
+(``ObjectModel.resting_pos/quat``), raised by its riser's height where it is presented on one
+(``ObjectModel.riser``: a box post centred under its centre of mass), so a grasp's palm pose in
+the world is ``T_world_object @ grasp.pose``. The table and the riser are the geoms of one static
+body, ``support``.
 
 Sensors (one row of ``sensordata`` per step, read by :mod:`graspsim.sim.outcome`):
 
@@ -13,7 +15,7 @@ Sensors (one row of ``sensordata`` per step, read by :mod:`graspsim.sim.outcome`
 - ``object_pos``: the object frame's origin in the world; ``palm_pos``: the palm's;
 - ``hand_object``: contacts between the hand (palm subtree) and the object: count, min distance;
 - ``link_<body>``: contacts of each hand link body with the object: count;
-- ``object_table``: contacts between the object and the table: count;
+- ``object_table``: contacts between the object and the support (table or riser): count;
 - ``any_contact``: every contact in the scene: count, min distance (deepest penetration).
 """
 
@@ -108,6 +110,10 @@ class ShakeScene:
                                       if model.geom_bodyid[g] == self.object_body
                                       and model.geom_contype[g]])
         self.table_geom = model.geom("table").id
+        support = model.body("support").id
+        #: the table's and the riser's geoms: what the object rests on, what fingers must spare
+        self.support_geoms = frozenset(g for g in range(model.ngeom)
+                                       if model.geom_bodyid[g] == support)
         self.hand_geoms = np.array(self.hand.geom_ids)
         self.sensors = {
             model.sensor(i).name: SensorSlice(int(model.sensor_adr[i]), int(model.sensor_dim[i]))
@@ -145,12 +151,21 @@ def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
     arena.worldbody.add("light", name="top", pos=[0, 0, 1.5], dir=[0, 0, -1], directional=True)
     arena.worldbody.add("light", name="side", pos=[0.8, -0.8, 1.0], dir=[-1, 1, -1],
                         diffuse=[0.3, 0.3, 0.3])
-    arena.worldbody.add("geom", name="table", type="box", size=list(TABLE_HALF_SIZE),
-                        pos=[0, 0, -TABLE_HALF_SIZE[2]], rgba=[0.55, 0.45, 0.35, 1],
-                        friction=[settings.table_friction, 0.005, 0.0001])
+    support = arena.worldbody.add("body", name="support")
+    support.add("geom", name="table", type="box", size=list(TABLE_HALF_SIZE),
+                pos=[0, 0, -TABLE_HALF_SIZE[2]], rgba=[0.55, 0.45, 0.35, 1],
+                friction=[settings.table_friction, 0.005, 0.0001])
+    lift = 0.0
+    if obj.riser is not None:
+        lift = float(obj.riser[2])
+        rot = quat_to_mat(obj.resting_quat)
+        com = rot @ obj.com + obj.resting_pos
+        support.add("geom", name="riser", type="box", size=list(np.asarray(obj.riser) / 2),
+                    pos=[com[0], com[1], lift / 2], rgba=[0.45, 0.45, 0.5, 1],
+                    friction=[settings.table_friction, 0.005, 0.0001])
     obj_mjcf = mjcf.from_path(str(obj.mjcf))
     frame = arena.worldbody.attach(obj_mjcf)
-    frame.pos = list(obj.resting_pos)
+    frame.pos = list(np.asarray(obj.resting_pos) + [0.0, 0.0, lift])
     frame.quat = list(obj.resting_quat)
     frame.add("freejoint")
     mount = arena.worldbody.add("site", name="hand_mount", pos=[0, 0, 0.5])
@@ -165,7 +180,6 @@ def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
 
     body = obj_mjcf.find("body", obj.name)
     palm = hand_mjcf.find("body", "palm")
-    table = arena.worldbody.find("geom", "table")
     add = arena.sensor.add
     # "body" is the inertial frame: slip is measured at the object's centre of mass
     add("framepos", name="object_in_palm_pos", objtype="body", objname=body,
@@ -179,7 +193,8 @@ def compose(obj: ObjectModel, settings: SceneSettings) -> mjcf.RootElement:
     for link in HAND_BODIES:
         add("contact", name=f"link_{link}", body1=hand_mjcf.find("body", link), body2=body,
             data="found", reduce="mindist")
-    add("contact", name="object_table", geom1=table, body2=body, data="found", reduce="mindist")
+    add("contact", name="object_table", body1=support, body2=body, data="found",
+        reduce="mindist")
     add("contact", name="any_contact", data="found dist", reduce="mindist")
     return arena
 
