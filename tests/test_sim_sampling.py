@@ -1,12 +1,16 @@
-"""The plausible-grasp sampler: seeded, approached to contact, two fingers on, table spared."""
+"""The grasp sampler: seeded, approached to contact, two fingers on, table spared; the plausible
+strategy's rules (principal-axis approaches, spannable widths, opposition, centre of mass)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 
 from graspsim.errors import ConfigError
-from graspsim.sim import ShakeConfig, TrialRunner, check_grasp, shake_scene
+from graspsim.sim import ShakeConfig, TrialRunner, check_grasp, plausible, shake_scene
+from graspsim.sim.closed import ClosedGrasp
+from graspsim.sim.grasp import Grasp
 from graspsim.sim.sampling import GraspSampler, SamplerConfig, SamplingError
 
 
@@ -33,7 +37,7 @@ def test_sampled_grasps_touch_with_two_fingers_and_spare_the_table(name):
 
 @pytest.mark.slow
 def test_approach_stops_just_short_of_first_contact():
-    sampler = _sampler("soda_can", curl_probability=0.0)
+    sampler = _sampler("soda_can", strategy="broad", curl_probability=0.0)
     rng = np.random.default_rng(11)
     for _ in range(5):
         proposal = sampler.propose(rng)
@@ -82,3 +86,101 @@ def test_sampler_config_refuses_bad_values_and_an_impossible_budget():
     sampler = _sampler("cd_case", max_attempts=1, min_elevation=0.0, max_elevation=0.0)
     with pytest.raises(SamplingError, match="no acceptable grasp of cd_case in 1 candidates"):
         sampler.sample(np.random.default_rng(0))
+
+
+def test_plausible_is_the_default_and_broad_is_kept():
+    assert SamplerConfig().strategy == "plausible"
+    assert SamplerConfig.from_dict({"strategy": "broad"}).strategy == "broad"
+    with pytest.raises(ConfigError, match="strategy must be one of"):
+        SamplerConfig(strategy="random")
+    with pytest.raises(ConfigError, match="min_width"):
+        SamplerConfig(min_width=0.3, max_width=0.2)
+    cfg = SamplerConfig.from_dict({"wrap_preshapes": [[0, 1.0]]})
+    assert cfg.wrap_preshapes == ((0.0, 1.0),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def _approaches(name, n=40, seed=0):
+    sampler = _sampler(name)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        proposal = sampler.propose(rng)
+        if proposal is not None:
+            out.append(proposal)
+    return sampler, out
+
+
+def test_elongated_objects_are_wrapped_round_their_long_axis():
+    sampler, proposals = _approaches("water_bottle")
+    e1 = sampler.axes[0]
+    assert len(proposals) > 10
+    for pose, _spread, curl in proposals:
+        approach, closing = pose[:3, 2], pose[:3, 1]
+        # perpendicular to the bottle's axis, up to the jitter (10 deg sd, 4 sd allowed)
+        assert abs(np.dot(approach, e1)) < np.sin(np.deg2rad(40))
+        # its 210 mm length is beyond the hand's span: the fingers close across the body, up
+        # to the roll jitter (15 deg sd, 4 sd allowed)
+        assert abs(np.dot(closing, e1)) < np.sin(np.deg2rad(60))
+        assert approach[2] <= 1e-9  # never from below
+        assert curl == 0.0 or 0.3 <= curl <= 1.2
+
+
+def test_flat_objects_are_approached_onto_their_broad_face():
+    sampler, proposals = _approaches("cd_case")
+    assert proposals
+    for pose, _, _ in proposals:
+        assert pose[2, 2] < -np.cos(np.deg2rad(40))  # from above, along -e3
+
+
+def test_compact_objects_also_get_end_approaches():
+    sampler, proposals = _approaches("martini_glass", n=60)
+    along = [abs(np.dot(pose[:3, 2], sampler.axes[0])) > np.cos(np.deg2rad(40))
+             for pose, _, _ in proposals]
+    assert any(along) and not all(along)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["water_bottle", "cereal_box", "remote"])
+def test_plausible_grasps_oppose_and_stay_near_the_centre_of_mass(name):
+    sampler = _sampler(name)
+    obj = sampler.scene.object
+    for i in range(3):
+        sampled = sampler.sample(np.random.default_rng([7, i]))
+        closed = sampled.closed
+        assert sampler.plausible_reasons(closed) == []
+        assert plausible.antipodal(closed.contact_points, closed.contact_normals,
+                                   closed.contact_links, obj.friction)
+        rot = closed.object_pose[:3, :3]
+        com = rot @ obj.com + closed.object_pose[:3, 3]
+        offset = np.dot(closed.contact_points.mean(axis=0) - com, rot @ obj.principal_axes[0])
+        assert abs(offset) <= 0.25 * obj.principal_extents[0]
+        if sampled.grasp.preshape[0] == 0.0:  # a power grasp: the palm on the object
+            assert plausible.palm_gap(closed, obj.mesh) <= 0.02
+
+
+def test_antipodal_pairs_face_each_other_within_the_friction_cone():
+    points = np.array([[0.0, -0.03, 0.0], [0.0, 0.03, 0.0]])
+    opposed = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])
+    assert plausible.antipodal(points, opposed, ("f1_distal", "f3_distal"), 0.5)
+    assert not plausible.antipodal(points, opposed, ("f1_distal", "f1_distal"), 0.5)
+    # normals tilted 40 deg off the line between the contacts: inside a cone of mu 1
+    # (45 deg), outside one of mu 0.5 (26.6 deg)
+    t = np.deg2rad(40)
+    tilted = np.array([[0.0, np.cos(t), np.sin(t)], [0.0, -np.cos(t), np.sin(t)]])
+    assert plausible.antipodal(points, tilted, ("f1_distal", "f3_distal"), 1.0)
+    assert not plausible.antipodal(points, tilted, ("f1_distal", "f3_distal"), 0.5)
+
+
+def test_palm_gap_of_a_palm_10_mm_from_a_box_face():
+    box = trimesh.creation.box(extents=[0.2, 0.2, 0.1])  # top face at z = 0.05
+    palm = np.eye(4)
+    palm[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]  # palm +z pointing down
+    palm[:3, 3] = [0.0, 0.0, 0.06]
+    closed = ClosedGrasp(Grasp("soda_can", (0, 0, 0.2), (1, 0, 0, 0)), palm, np.eye(4), 0.0,
+                         np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros((0, 3)),
+                         np.zeros((0, 3)), np.zeros(0), ())
+    assert plausible.palm_gap(closed, box) == pytest.approx(0.01, abs=1e-9)
+    palm[:3, 3] = [0.0, 0.0, 0.04]  # pressed into the box
+    assert plausible.palm_gap(closed, box) == 0.0
+    palm[:3, 3] = [0.5, 0.0, 0.06]  # beside it: no ray hits
+    assert plausible.palm_gap(closed, box) == float("inf")

@@ -65,8 +65,12 @@ RISER_NOTE = (
     "room to pass under them (the table is in the way), and physical grasp tests raise flat "
     "objects on a stand or post for the same reason. The riser is a box post narrower than the "
     "object, centred under its centre of mass, so the fingers close around the overhanging "
-    "edges; the object's frame and grasps are unchanged, the whole object is only raised by the "
-    "riser's height.")
+    "edges, and 150 mm tall, more than a finger's 125 mm reach, so fingers sweeping past the "
+    "edges close under the object instead of jamming on the table (of 100 seeded CD-case "
+    "candidates, 9 ended with fewer than two fingers on the case on a 60 mm riser and 1 on the "
+    "150 mm one; the remote's were 144 and 139 of 200: fingers that pass under its 50 mm "
+    "width close on the post). The object's frame and grasps are unchanged: the whole object "
+    "is only raised by the riser's height.")
 
 FINE = DecompositionParams(threshold=0.03)  # thin, curved parts: coil wire, pitcher handle
 
@@ -80,11 +84,11 @@ CATALOG: dict[str, ObjectSpec] = {
              "Mass 0.10 kg: a case with its disc and booklet (about 80 g + 16 g).",
              "Edges rounded by 1.5 mm: the real case's edges are not sharp, and sharp hull "
              "corners make stiff contacts.",
-             "Riser 60 x 60 x 60 mm (below): the three-finger grasp under the edges (reference "
+             "Riser 60 x 60 x 150 mm (below): the three-finger grasp under the edges (reference "
              "'tripod') held 0 of 10 trials flat on the table (never lifted) and 10 of 10 on the "
              "riser (seed 0)."),
             rgba=(0.75, 0.85, 0.95, 0.6),
-            riser=(0.06, 0.06, 0.06),
+            riser=(0.06, 0.06, 0.15),
         ),
         ObjectSpec(
             "cereal_box", shapes.cereal_box, 0.45, "cardboard", "wood", (190, 70, 270),
@@ -123,11 +127,11 @@ CATALOG: dict[str, ObjectSpec] = {
             "TV remote lying flat",
             ("Rounded box 180 x 50 x 22 mm, edges rounded by 8 mm, as a common TV remote.",
              "Mass 0.12 kg with two AA cells.",
-             "Riser 80 x 24 x 60 mm (below): the end pinch (reference 'end_pinch') held 0 of 10 "
+             "Riser 80 x 24 x 150 mm (below): the end pinch (reference 'end_pinch') held 0 of 10 "
              "trials flat on the table (slipped) and 10 of 10 on the riser; the top wrap 5 and "
              "9 of 10 (seed 0)."),
             rgba=(0.15, 0.15, 0.15, 1.0),
-            riser=(0.08, 0.024, 0.06),
+            riser=(0.08, 0.024, 0.15),
         ),
         ObjectSpec(
             "soap_dispenser", shapes.soap_dispenser, 0.35, "plastic", "plastic", (75, 50, 185),

@@ -1,6 +1,11 @@
-"""Plausible grasps, as a person would pick them, sampled around an object resting on the table.
+"""Grasps sampled around an object resting on its support, by one of two strategies.
 
-A candidate (:func:`propose`):
+``strategy = "plausible"`` (the default): grasps as a person picks them with the Barrett hand,
+aligned with the object's principal axes, across a width the hand spans, near the centre of
+mass, thumb opposite the fingers (:mod:`graspsim.sim.plausible` documents every rule).
+
+``strategy = "broad"``: the earlier sampler, kept for coverage studies; a candidate
+(:meth:`GraspSampler.propose`):
 
 1. an approach direction from the part of the view sphere a hand reaches without passing through
    the table: elevations from ``min_elevation`` (0: horizontal) to ``max_elevation`` (90:
@@ -18,13 +23,14 @@ A candidate (:func:`propose`):
    object or the table (GraspIt!'s approach), found by bisection to 0.5 mm, then stops
    ``standoff`` short of it.
 
-A candidate whose fingers, closed kinematically as GraspIt!'s autoGrasp closes them, reach the
-object with fewer than two fingers is dropped at once. The others are closed dynamically, as a
-shake trial closes the hand, and kept (:meth:`GraspSampler.sample`) when the hand then touches
-the object with at least two fingers and does not hit the table: no palm, knuckle or proximal
-link touches it (a fingertip link may rest on it, as a person's fingertips do when they pinch a
-CD case). Every choice comes from the ``numpy.random.Generator`` passed in, so the same
-seed gives the same grasps.
+For both strategies, a candidate whose fingers, closed kinematically as GraspIt!'s autoGrasp
+closes them, reach the object with fewer than two fingers is dropped at once. The others are
+closed dynamically, as a shake trial closes the hand, and kept (:meth:`GraspSampler.sample`)
+when the hand then touches the object with at least two fingers and does not hit the support:
+no palm, knuckle or proximal link touches it (a fingertip link may rest on it, as a person's
+fingertips do when they pinch a CD case). The plausible strategy adds its own acceptance
+rules (opposition, centre of mass). Every choice comes from the ``numpy.random.Generator``
+passed in, so the same seed gives the same grasps.
 """
 
 from __future__ import annotations
@@ -35,21 +41,48 @@ import mujoco
 import numpy as np
 
 from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
+from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
 from graspsim.sim.grasp import Grasp
 from graspsim.sim.rollout import TrialRunner
 
 FINGERS = ("f1", "f2", "f3")
+STRATEGIES = ("plausible", "broad")
 
 
 @dataclasses.dataclass(frozen=True)
 class SamplerConfig:
-    """Parameters of the plausible-grasp sampler (angles in degrees, lengths in metres).
+    """Parameters of the grasp sampler (angles in degrees, lengths in metres).
 
-    preshapes : spreads (deg) of the usual pre-shapes and the probability of each; the remaining
-        probability draws a spread uniformly in [0, max(preshapes)].
+    strategy : "plausible" (grasps as a person picks them, :mod:`graspsim.sim.plausible`) or
+        "broad" (the earlier sampler: approach directions over the whole upper view sphere).
+
+    Both strategies: ``min_elevation`` / ``max_elevation`` (approach directions, 0 horizontal,
+    90 straight down; never from below the support), ``roll_jitter``, ``spread_jitter``,
+    ``aim_jitter`` (of the mean cross-section), ``curl_range`` (pre-curl of fingertip-led
+    candidates, rad), ``standoff`` (stop short of first contact),
+    ``min_fingers`` (fingers that must touch after closing), ``max_attempts``.
+
+    Broad only: ``curl_probability`` (share of pre-curled candidates), ``axis_offset`` (aim
+    along e1, fraction of its length), ``aligned_roll`` (share of
+    candidates with the fingers curling around e1), ``preshapes`` (spread presets, deg, with
+    their probabilities; the rest uniform up to the largest).
+
+    Plausible only (the reasons are in :mod:`graspsim.sim.plausible`): ``wrap_probability``
+    (share of approaches perpendicular to e1), ``power_probability`` (share of power grasps:
+    open fingers, the palm within ``max_palm_gap`` m of the object after closing; the others are
+    precision grasps pre-curled within ``curl_range``), ``max_end_aspect`` (objects at least
+    this elongated are only wrapped), ``flat_thickness`` (thinner objects are approached onto
+    their broad face only, m), ``approach_jitter`` (deg off the principal axis), ``min_width`` /
+    ``max_width`` (the object's extent along the closing line that the hand spans),
+    ``around_probability`` (a wrap closes around the long axis when it can), ``centre_offset``
+    (aim along the free axis, fraction of the extent), ``wrap_preshapes`` / ``end_preshapes``
+    (spread presets of wraps and end grasps), ``require_antipodal`` (two real contacts on
+    different links face each other within the friction cone), ``max_centre_offset`` (the
+    contacts' centroid from the centre of mass along e1, fraction of its length).
     """
 
+    strategy: str = "plausible"
     min_elevation: float = 0.0
     max_elevation: float = 90.0
     axis_offset: float = 0.3
@@ -63,12 +96,41 @@ class SamplerConfig:
     standoff: float = 0.005
     min_fingers: int = 2
     max_attempts: int = 3000
+    wrap_probability: float = 0.75
+    power_probability: float = 0.6
+    max_palm_gap: float = 0.02
+    max_end_aspect: float = 1.6
+    flat_thickness: float = 0.03
+    approach_jitter: float = 10.0
+    min_width: float = 0.015
+    max_width: float = 0.2
+    around_probability: float = 0.8
+    centre_offset: float = 0.15
+    wrap_preshapes: tuple[tuple[float, float], ...] = ((0.0, 0.6), (60.0, 0.3))
+    end_preshapes: tuple[tuple[float, float], ...] = ((60.0, 0.6), (0.0, 0.3))
+    require_antipodal: bool = True
+    max_centre_offset: float = 0.25
 
     def __post_init__(self):
-        total = sum(p for _, p in self.preshapes)
-        if not 0 <= total <= 1 or any(not 0 <= s <= 180 for s, _ in self.preshapes):
-            raise ConfigError("sampler preshapes must be [spread deg 0..180, probability] pairs "
-                              "whose probabilities sum to at most 1")
+        if self.strategy not in STRATEGIES:
+            raise ConfigError(f"sampler strategy must be one of {list(STRATEGIES)}, got "
+                              f"{self.strategy!r}")
+        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
+            presets = getattr(self, key)
+            total = sum(p for _, p in presets)
+            if not 0 <= total <= 1 or any(not 0 <= s <= 180 for s, _ in presets):
+                raise ConfigError(f"sampler {key} must be [spread deg 0..180, probability] "
+                                  "pairs whose probabilities sum to at most 1")
+        for key in ("wrap_probability", "around_probability", "power_probability"):
+            if not 0 <= getattr(self, key) <= 1:
+                raise ConfigError(f"sampler {key} must lie in 0..1")
+        if not 0 < self.min_width <= self.max_width:
+            raise ConfigError("sampler widths must satisfy 0 < min_width <= max_width (m)")
+        if self.max_end_aspect < 1 or self.flat_thickness < 0:
+            raise ConfigError("sampler max_end_aspect must be >= 1 and flat_thickness >= 0")
+        if self.centre_offset < 0 or self.max_centre_offset <= 0 or self.approach_jitter < 0:
+            raise ConfigError("sampler centre_offset and approach_jitter must be >= 0 and "
+                              "max_centre_offset > 0")
         if not 0 <= self.min_elevation <= self.max_elevation <= 90:
             raise ConfigError("sampler elevations must satisfy 0 <= min_elevation <= "
                               "max_elevation <= 90 (approaching from below the table is not "
@@ -86,12 +148,13 @@ class SamplerConfig:
         data = dict(data)
         if "curl_range" in data:
             data["curl_range"] = tuple(float(v) for v in data["curl_range"])
-        if "preshapes" in data:
-            try:
-                data["preshapes"] = tuple((float(s), float(p)) for s, p in data["preshapes"])
-            except (TypeError, ValueError) as exc:
-                raise ConfigError("sampler preshapes must be a list of [spread_deg, "
-                                  "probability] pairs") from exc
+        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
+            if key in data:
+                try:
+                    data[key] = tuple((float(s), float(p)) for s, p in data[key])
+                except (TypeError, ValueError) as exc:
+                    raise ConfigError(f"sampler {key} must be a list of [spread_deg, "
+                                      "probability] pairs") from exc
         try:
             return cls(**data)
         except TypeError as exc:
@@ -99,7 +162,8 @@ class SamplerConfig:
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
-        out["preshapes"] = [list(p) for p in self.preshapes]
+        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
+            out[key] = [list(p) for p in getattr(self, key)]
         out["curl_range"] = list(self.curl_range)
         return out
 
@@ -161,20 +225,28 @@ class GraspSampler:
 
     # -- one candidate ------------------------------------------------------------------------
 
-    def _spread(self, rng: np.random.Generator) -> float:
+    def draw_spread(self, rng: np.random.Generator, presets) -> float:
+        """A spread (rad) from ``presets`` ((deg, probability), ...), jittered by
+        ``spread_jitter``; the remaining probability draws uniformly up to the largest preset."""
         cfg = self.config
         u = rng.uniform()
-        for spread, prob in cfg.preshapes:
+        for spread, prob in presets:
             if u < prob:
                 jitter = rng.normal(0.0, cfg.spread_jitter)
                 return float(np.deg2rad(np.clip(spread + jitter, 0.0, 180.0)))
             u -= prob
-        top = max((s for s, _ in cfg.preshapes), default=90.0)
+        top = max((s for s, _ in presets), default=90.0)
         return float(np.deg2rad(rng.uniform(0.0, top)))
 
     def propose(self, rng: np.random.Generator) -> tuple[np.ndarray, float, float] | None:
         """One candidate's palm pose (4, 4 world), spread (rad) and finger pre-curl (rad),
-        approached to contact; None when the approach line touches nothing."""
+        approached to contact, by the config's strategy; None when the draw gives no
+        candidate (for instance the approach line touches nothing)."""
+        if self.config.strategy == "plausible":
+            return plausible.propose(self, rng)
+        return self._propose_broad(rng)
+
+    def _propose_broad(self, rng: np.random.Generator):
         cfg = self.config
         lo, hi = np.sin(np.deg2rad([cfg.min_elevation, cfg.max_elevation]))
         down = rng.uniform(lo, hi)  # sine of the elevation: area-uniform on the sphere band
@@ -193,7 +265,7 @@ class GraspSampler:
             roll = rng.uniform(0.0, 2.0 * np.pi)
         c, s = np.cos(roll), np.sin(roll)
         rot = rot @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        spread = self._spread(rng)
+        spread = self.draw_spread(rng, cfg.preshapes)
         curl = float(rng.uniform(*cfg.curl_range)) if rng.uniform() < cfg.curl_probability \
             else 0.0
         distance = self._approach_to_contact(rot, aim, approach, spread, curl)
@@ -279,12 +351,43 @@ class GraspSampler:
     # -- accepted grasps ------------------------------------------------------------------------
 
     def accept(self, closed: ClosedGrasp | None) -> tuple[str, ...] | None:
-        """The fingers touching the object if the closed grasp is acceptable, else None."""
+        """The fingers touching the object if the closed grasp is acceptable, else None.
+
+        Every strategy: at least ``min_fingers`` fingers touch and no link but a fingertip
+        rests on the support. Plausible: also :meth:`plausible_reasons` finds nothing.
+        """
         if closed is None or any(not link.endswith("_distal") for link in closed.table_links):
             return None
         fingers = tuple(f for f in FINGERS if any(link.startswith(f) for link in
                                                   closed.contact_links))
-        return fingers if len(fingers) >= self.config.min_fingers else None
+        if len(fingers) < self.config.min_fingers:
+            return None
+        if self.config.strategy == "plausible" and self.plausible_reasons(closed):
+            return None
+        return fingers
+
+    def plausible_reasons(self, closed: ClosedGrasp) -> list[str]:
+        """Why a closed grasp is not one a person would keep (empty: it is)."""
+        cfg, obj = self.config, self.scene.object
+        reasons = []
+        if cfg.require_antipodal and not plausible.antipodal(
+                closed.contact_points, closed.contact_normals, closed.contact_links,
+                obj.friction):
+            reasons.append("no two contacts on different links face each other within the "
+                           "friction cone")
+        if len(closed.contact_points):
+            rot = closed.object_pose[:3, :3]
+            com = rot @ obj.com + closed.object_pose[:3, 3]
+            e1 = rot @ obj.principal_axes[0]
+            offset = abs(np.dot(closed.contact_points.mean(axis=0) - com, e1))
+            if offset > cfg.max_centre_offset * obj.principal_extents[0]:
+                reasons.append(f"the contacts' centre is {1000 * offset:.0f} mm from the centre "
+                               "of mass along the long axis")
+        if closed.grasp.preshape[0] == 0.0 and cfg.power_probability > 0:
+            gap = plausible.palm_gap(closed, obj.mesh)
+            if gap > cfg.max_palm_gap:
+                reasons.append(f"a power grasp whose palm is {1000 * gap:.0f} mm from the object")
+        return reasons
 
     def sample(self, rng: np.random.Generator, name: str = "") -> SampledGrasp:
         """Propose candidates until one is accepted (at most ``max_attempts``)."""
