@@ -26,7 +26,7 @@ from graspsim.learn.dataset import read_grasps
 
 def _config(seed: int = 0) -> GenerateConfig:
     return GenerateConfig.from_dict({
-        "dataset": {"name": "tiny", "objects": ["cd_case", "remote"], "grasps_per_object": 3,
+        "dataset": {"name": "tiny", "objects": ["cd_case", "martini_glass"], "grasps_per_object": 3,
                     "trials": 1, "seed": seed},
         "sampler": {"max_attempts": 1},
     })
@@ -34,7 +34,7 @@ def _config(seed: int = 0) -> GenerateConfig:
 
 @pytest.fixture(scope="module")
 def records():
-    """Every task's record of the tiny config (cd_case all unsampled, remote-0000 ok)."""
+    """Every task's record of the tiny config (martini_glass-0002 ok, the rest unsampled)."""
     return [run_task(t) for t in make_tasks(_config())]
 
 

@@ -21,7 +21,7 @@ from graspsim.report.reproduce import (
 )
 
 FIGURES = ("figure_3_3_energy", "success_rates", "figure_4_1_contours", "figure_4_2_grasps",
-           "figure_4_3_precision")
+           "figure_4_3_precision", "fidelity_base_rates", "fidelity_gallery")
 TABLES = ("table_4_1", "table_a_1", "tpr_at_fpr", "table_4_1_vs_thesis", "table_a_1_vs_thesis")
 
 
@@ -111,6 +111,13 @@ def test_reproduce_quick_end_to_end(tmp_path, capsys):
         assert len(data["rows"]) == 6 and data["settings"]["bin_size"] == 30
     for name in ("findings.json", "reproduce.json", "experiment/run.json"):
         json.loads((out / name).read_text())
+    fidelity = json.loads((out / "fidelity.json").read_text())
+    assert fidelity["validation"]["passed"] is True
+    per_object = fidelity["summary"]["per_object"]
+    assert set(per_object) == {"soda_can", "water_bottle", "pitcher"}
+    assert sum(r["n"] for r in per_object.values()) == fidelity["summary"]["overall"]["n"]
+    assert [t["target"][:9] for t in fidelity["summary"]["targets"]] == [
+        "base rate", "every obj", "intermedi"]
 
     report = (out / "report.md").read_text()
     links = _image_links(report)
@@ -122,6 +129,7 @@ def test_reproduce_quick_end_to_end(tmp_path, capsys):
     for f in printed["findings"]:
         assert f["outcome"] in report
     assert "0.8367" in report  # the thesis' numbers beside ours
+    assert "## Fidelity of the ground truth" in report and "pinch_static" in report
 
     # Again into the same folder: the dataset is reused, the outputs replaced.
     assert main(["reproduce", "--quick", "--quiet", "--workers", "2", "--out", str(out)]) == 0

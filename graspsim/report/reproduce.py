@@ -1,6 +1,6 @@
 """The thesis end to end: objects, dataset, experiment, figures, tables and ``report.md``.
 
-:func:`reproduce` (``graspsim reproduce``) runs five stages into ``DIR``:
+:func:`reproduce` (``graspsim reproduce``) runs six stages into ``DIR``:
 
 1. *objects*: builds the config's built-in objects (a cached build takes milliseconds);
 2. *dataset*: :func:`graspsim.data.generate` into ``DIR/dataset`` (resumable: a complete dataset
@@ -8,21 +8,25 @@
 3. *experiment*: :func:`graspsim.learn.run_experiment` on the labelled grasps;
 4. *figures*: Figures 3.3, 4.1, 4.2 (renders a few grasps) and 4.3 and the success-rate
    histogram;
-5. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
+5. *fidelity*: ``graspsim validate`` with the dataset's shake settings, base rates beside the
+   anchors, success by skewness band, a seeded gallery (:mod:`graspsim.report.fidelity`);
+6. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
 
 Output layout (see the README's "Reproducing the thesis")::
 
     DIR/dataset/        graspsim generate's dataset (manifest, shards, journal)
     DIR/figures/        figure_3_3_energy, success_rates, figure_4_1_contours,
-                        figure_4_2_grasps, figure_4_3_precision (.png and .pdf each)
+                        figure_4_2_grasps, figure_4_3_precision, fidelity_base_rates,
+                        fidelity_gallery (.png and .pdf each)
     DIR/tables/         table_4_1, table_a_1, tpr_at_fpr, table_4_1_vs_thesis,
                         table_a_1_vs_thesis (.md, .csv, .json each)
     DIR/experiment/     graspsim evaluate's output (every record, run.json)
     DIR/findings.json   the thesis' findings and their outcomes on our data
+    DIR/fidelity.json   the fidelity numbers and the physics validation
     DIR/reproduce.json  what was run: configs, versions, stage timings, files
     DIR/report.md       everything tied together
 
-The outputs of stages 3-5 are written into a temporary folder inside ``DIR`` and moved into place
+The outputs of stages 3-6 are written into a temporary folder inside ``DIR`` and moved into place
 only when all are written; the dataset is durable on its own (journal). ``DIR`` may be new, empty,
 hold only a dataset, or hold an earlier reproduction; anything else is refused before any work.
 
@@ -64,8 +68,9 @@ N_RENDERS = 6
 RENDER_SIZE = (320, 240)
 FORMAT = "graspsim-reproduce"
 #: What ``DIR`` may hold: the dataset, and (with ``reproduce.json``) an earlier reproduction.
-OUTPUTS = ("figures", "tables", "experiment", "findings.json", "report.md", "reproduce.json")
-STAGES = ("objects", "dataset", "experiment", "figures", "report")
+OUTPUTS = ("figures", "tables", "experiment", "findings.json", "fidelity.json", "report.md",
+           "reproduce.json")
+STAGES = ("objects", "dataset", "experiment", "figures", "fidelity", "report")
 
 
 class ReproduceDirError(GraspsimError):
@@ -217,35 +222,9 @@ def _fit_grid(grasps, experiment, log: _Log):
     return experiment, dropped
 
 
-def _render_thumbnails(table, rows, shake_config, log: _Log):
-    from graspsim.report.render import render_grasp
-    from graspsim.sim import Grasp
-
-    images, labels, failed = [], [], []
-    for i in rows:
-        r = {k: table.column(k)[i].as_py() for k in table.column_names
-             if k.startswith(("position_", "quaternion_", "preshape_"))
-             or k in ("object", "index", "spread", "success_rate", "energy_contact")}
-        caption = (f"{r['object']} #{r['index']}\nsuccess rate {r['success_rate']:.2f}, "
-                   f"energy {r['energy_contact']:.1f}")
-        try:
-            grasp = Grasp(r["object"], [r[f"position_{a}"] for a in "xyz"],
-                          [r[f"quaternion_{a}"] for a in "wxyz"], r["spread"],
-                          [r[f"preshape_{f}"] for f in ("f1", "f2", "f3")])
-            image = render_grasp(grasp, *RENDER_SIZE, config=shake_config)
-        except GraspsimError as exc:
-            failed.append(f"{r['object']} #{r['index']}: {exc}")
-            image = np.full((RENDER_SIZE[1], RENDER_SIZE[0], 3), 200, dtype=np.uint8)
-            caption += "\n(render failed)"
-        images.append(image)
-        labels.append(caption)
-    for text in failed:
-        log.say(f"      warning: render failed for {text}")
-    return images, labels, failed
-
-
 def _write_figures(folder: Path, table, grasps, result, settings, log: _Log) -> dict:
     from graspsim.report import figures as F
+    from graspsim.report.gallery import render_rows
 
     cfg = result.config
     folder.mkdir(parents=True)
@@ -261,7 +240,9 @@ def _write_figures(folder: Path, table, grasps, result, settings, log: _Log) -> 
     out["figure_4_1"] = F.contour_figure(data, folder / "figure_4_1_contours")
     rows = F.pick_grasps(data.all_pc, N_RENDERS, groups=table.column("object").to_pylist())
     log.say(f"      rendering {len(rows)} grasps for Figure 4.2")
-    images, labels, failed = _render_thumbnails(table, rows, settings.generate.shake, log)
+    images, labels, failed = render_rows(table, rows, settings.generate.shake, RENDER_SIZE)
+    for text in failed:
+        log.say(f"      warning: render failed for {text}")
     out["failed_renders"] = failed
     out["figure_4_2"] = F.grasp_gallery_figure(data, data.all_pc[rows], images, labels,
                                                folder / "figure_4_2_grasps",
@@ -321,6 +302,8 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
     from graspsim.learn import run_experiment, write_report
     from graspsim.learn.tables import json_ready
     from graspsim.objects import build, builtin_names
+    from graspsim.report.fidelity import write_fidelity
+    from graspsim.report.markdown import report_markdown
     from graspsim.report.thesis import check_findings
 
     started = time.perf_counter()
@@ -359,6 +342,15 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
         log.stage("figures", "Figures 3.3, 4.1, 4.2, 4.3 and the success rates")
         figures = _write_figures(staging / "figures", table, grasps, result, settings, log)
         log.done()
+        log.stage("fidelity", "physics validation, base rates, skewness, gallery")
+        fidelity = write_fidelity(staging / "figures", table, settings.generate.shake,
+                                  seed=settings.generate.dataset.seed,
+                                  threshold=cfg.success_threshold)
+        (staging / "fidelity.json").write_text(json.dumps(json_ready({
+            "summary": fidelity["summary"], "validation": fidelity["validation"].to_dict()}),
+            indent=2) + "\n")
+        log.done(f"validation {'passed' if fidelity['validation'].passed else 'FAILED'}; base "
+                 f"rate {fidelity['summary']['overall']['base_rate']:.1%}")
         log.stage("report", "tables, findings, report.md")
         tables = _write_tables(staging / "tables", result)
         write_report(result, staging / "experiment")
@@ -367,7 +359,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
         provenance = _provenance(settings, generated, manifest, result, dict(log.seconds),
                                  dropped)
         text = report_markdown(table, grasps, result, findings, tables, figures, manifest,
-                               provenance, dropped)
+                               provenance, dropped, fidelity)
         (staging / "report.md").write_text(text, encoding="utf-8")
         log.done()
         provenance["seconds"] = dict(log.seconds)
@@ -404,145 +396,3 @@ def _provenance(settings, generated, manifest, result, seconds, dropped) -> dict
         "seconds": seconds,
         "machine": {"cpus": os.cpu_count()},
     })
-
-
-# -- report.md -------------------------------------------------------------------------------------
-
-
-def _figure(title: str, paths: list[Path], caption: str) -> str:
-    png, pdf = (f"figures/{p.name}" for p in paths)
-    return f"### {title}\n\n![{title}]({png})\n\n{caption} ([PDF]({pdf}))\n"
-
-
-def _quantiles(values: np.ndarray) -> str:
-    q = np.quantile(values, [0.0, 0.25, 0.5, 0.75, 1.0])
-    return " / ".join(f"{v:.1f}" for v in q)
-
-
-def report_markdown(table, grasps, result, findings, tables, figures, manifest, provenance,
-                    dropped) -> str:
-    """``report.md``: findings, dataset summary, tables beside the thesis', figures, timings."""
-    from graspsim.report.thesis import OUTCOMES, thesis_findings
-
-    cfg = result.config
-    bin_size, energy = cfg.table_bin_size, cfg.table_energy_threshold
-    truth = grasps.success_rate >= cfg.success_threshold - 1e-9
-    objects = table.column("object").to_pylist()
-    quick = " (--quick: a small dataset and grid that exercise every step)" \
-        if provenance["quick"] else ""
-    lines = [
-        "# Reproducing Unrath (2014), *Predicting Robotic Grasps Using Surrogate Datasets*",
-        "",
-        f"Generated by graspsim {provenance['graspsim_version']} on {provenance['created']} "
-        f"from `{provenance['config']}`{quick}. {grasps.n_rows} labelled grasps, "
-        f"{cfg.n_splits} random splits into train / calibration / test thirds; the tables and "
-        f"Figures 4.1-4.3 are at binSize={bin_size:g}, energy={energy:g} (the thesis': 30 / 30).",
-        "",
-        "## Findings",
-        "",
-        "Each of the thesis' findings, checked by a fixed rule on our numbers (the rules are in "
-        "`graspsim/report/thesis.py`; on the thesis' own Tables 4.1 and A.1 every rule holds).",
-        "",
-        "| Finding | Thesis | Ours | On the thesis' numbers |",
-        "|:---|:---|:---|:---|",
-    ]
-    theirs = {f.key: f for f in thesis_findings()}
-    for f in findings:
-        lines.append(f"| {f.claim} | {f.thesis} | **{f.outcome}** | {theirs[f.key].outcome} |")
-    lines.append("")
-    for f in findings:
-        lines += [f"- **{f.claim}: {f.outcome}.** {f.evidence}"]
-    counts = {o: sum(f.outcome == o for f in findings) for o in OUTCOMES}
-    lines += ["", f"{counts['holds']} of {len(findings)} findings hold on our data, "
-              f"{counts['does not hold']} do not, {counts['undetermined']} undetermined.", ""]
-    if dropped:
-        lines += ["Energy thresholds left out of the experiment (some split's training third "
-                  "would have a single surrogate class):", ""]
-        lines += [f"- {t:g}: {why}" for t, why in dropped.items()] + [""]
-
-    # -- dataset
-    status = manifest.get("counts") or {}
-    lines += ["## Dataset", "",
-              f"{grasps.n_rows} labelled grasps of {len(set(objects))} objects "
-              f"(generation statuses: "
-              + ", ".join(f"{k} {v}" for k, v in status.items()) + "); the thesis had 522. "
-              f"Ground truth: success rate >= {cfg.success_threshold:g}; base rate "
-              f"**{truth.mean():.1%}** ({int(truth.sum())} of {grasps.n_rows}). Surrogate: "
-              f"`{grasps.surrogate_column}` below the threshold.", "",
-              "| Object | Grasps | Successes | Base rate | Mean success rate | Median energy | "
-              + " | ".join(f"Energy < {t:g}" for t in (20, 30, 40)) + " |",
-              "|:---|---:|---:|---:|---:|---:|" + "---:|" * 3]
-    names = list(dict.fromkeys(objects))
-    obj = np.array(objects)
-    for name in [*names, None]:
-        m = np.ones(len(obj), bool) if name is None else obj == name
-        e, r, t = grasps.energy[m], grasps.success_rate[m], truth[m]
-        lines.append(
-            f"| {'**all**' if name is None else name} | {int(m.sum())} | {int(t.sum())} | "
-            f"{t.mean():.1%} | {r.mean():.2f} | {np.median(e):.1f} | "
-            + " | ".join(f"{(e < k).mean():.0%}" for k in (20, 30, 40)) + " |")
-    rates, n = np.unique(np.round(grasps.success_rate, 6), return_counts=True)
-    lines += ["", "Per-grasp success rates (fraction of shake trials held): "
-              + ", ".join(f"{v:.2f}: {c}" for v, c in zip(rates, n, strict=True)) + ".", "",
-              f"Energy (`{grasps.surrogate_column}`, GraspIt!'s mm-based units) min / quartiles "
-              f"/ max: {_quantiles(grasps.energy)}. Surrogate successes: "
-              + ", ".join(f"{int((grasps.energy < t).sum())} below {t:g}"
-                          for t in (20, 30, 40)) + ".", "",
-              _figure("Figure 3.3: distribution of the surrogate energy", figures["figure_3_3"],
-                      f"Histogram of `{grasps.surrogate_column}` over the {grasps.n_rows} "
-                      "grasps; the thresholds 20, 30 and 40 are the vertical lines."),
-              _figure("Per-grasp success rates", figures["success_rates"],
-                      "Histogram of each grasp's success rate over its shake trials; bars at "
-                      "or right of the dashed line are ground-truth successes."),
-              ]
-
-    # -- tables
-    by_name = {t.name: t for t in tables}
-    lines += ["## Tables beside the thesis'", "",
-              "Our Table 4.1 and Table A.1 in the thesis' form are `tables/table_4_1.*` and "
-              "`tables/table_a_1.*` (Markdown, CSV, JSON); below, side by side with the thesis' "
-              "numbers.", "",
-              by_name["table_4_1_vs_thesis"].to_markdown(), "",
-              by_name["table_a_1_vs_thesis"].to_markdown(), "",
-              "Ours alone, as `graspsim evaluate` writes them:", "",
-              by_name["table_4_1"].to_markdown(), "", by_name["table_a_1"].to_markdown(), ""]
-
-    # -- figures 4.x
-    data = figures["contours"]
-    lines += ["## Figures 4.1-4.3", "",
-              _figure("Figure 4.1: predicted success over the first two principal components",
-                      figures["figure_4_1"],
-                      f"Each classifier fitted on split {data.split}'s training third (surrogate "
-                      f"label energy < {energy:g}), unfiltered (left) and filtered at a "
-                      f"precision cutoff of {data.cutoff:g} (right, abstained regions hatched "
-                      "grey). The plane is the first two principal components of the "
-                      "standardised eleven metrics; the background is each classifier "
-                      "evaluated on that plane mapped back to eleven dimensions (through the "
-                      "feature mean), a slice of an 11-D function. Points: the test third, by "
-                      "ground truth."),
-              _figure("Figure 4.2: grasps and their location on the contour",
-                      figures["figure_4_2"],
-                      "Rendered closed grasps (MuJoCo, the nominal trial at the end of "
-                      "settling), spread over the plane, with arrows to their places.")]
-    if figures["failed_renders"]:
-        lines += ["Renders that failed: " + "; ".join(figures["failed_renders"]), ""]
-    lines += [_figure("Figure 4.3: precision vs. filtering threshold", figures["figure_4_3"],
-                      "Mean precision ± standard deviation over the splits where it is defined, "
-                      "with the thesis' Table A.1 as hollow squares."), ""]
-
-    # -- timing and files
-    timing = {c: result.seconds_per_split(c, energy) for c in cfg.classifiers}
-    seconds = provenance["seconds"]
-    lines += ["## Timing", "",
-              f"Mean fit-and-predict seconds per split at energy={energy:g}: "
-              + ", ".join(f"{k} {v:.4f} s" for k, v in timing.items())
-              + " (thesis: GP 1.07 s, LR 0.171 s, on its own hardware).", "",
-              "Stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + ".", "",
-              "## Files", "",
-              "- `dataset/`: the generated dataset (`graspsim generate`'s manifest and shards)",
-              "- `figures/`: every figure as PNG and PDF",
-              "- `tables/`: Table 4.1, Table A.1, TPR at FPR, and the side-by-side tables",
-              "- `experiment/`: `graspsim evaluate`'s output: every record, `run.json`",
-              "- `findings.json`: the findings with their numbers",
-              "- `reproduce.json`: configs, versions, timings", ""]
-    return "\n".join(lines)
