@@ -197,7 +197,8 @@ def fidelity_markdown(fidelity: dict, figure) -> str:
               f"physical replication had {_pct(ANCHORS['physical_base_rate'])} of its grasps at "
               f">= 0.8 and about {_pct(ANCHORS['physical_intermediate'])} in between; the "
               f"broad sampler's thesis dataset {_pct(BROAD_SAMPLER['all'])} and "
-              f"{_pct(BROAD_SAMPLER['intermediate'])}.", "",
+              f"{_pct(BROAD_SAMPLER['intermediate'])}. The histogram of the success rates is "
+              "the dataset section's \"Per-grasp success rates\" figure.", "",
               "| Object | Grasps | Base rate | Intermediate | Zero | Mean rate | Broad sampler |",
               "|:---|---:|---:|---:|---:|---:|---:|"]
     for name, r in s["per_object"].items():
