@@ -31,3 +31,27 @@ def refuse_unknown_keys(data, cls, what: str) -> None:
     unknown = sorted(set(data) - known)
     if unknown:
         raise ConfigError(f"unknown {what} setting(s) {unknown}: known are {sorted(known)}")
+
+
+def check_field_types(obj, what: str) -> None:
+    """ConfigError naming the first field of dataclass ``obj`` whose value does not have its
+    default's kind: true/false for a bool, a whole number for an int, a finite number for a
+    float, a string for a str (tuples and nested settings are left to the class)."""
+    import math
+    import numbers
+
+    for f in dataclasses.fields(obj):
+        default, value = f.default, getattr(obj, f.name)
+        where = f"{what} {f.name}"
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        elif isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise ConfigError(f"{where}: expected a whole number, got {value!r}")
+        elif isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                    or not math.isfinite(value):
+                raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+        elif isinstance(default, str) and not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")

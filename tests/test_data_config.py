@@ -54,6 +54,12 @@ def test_the_hash_depends_on_settings_not_on_spelling():
     ({"shake": {"shake_cycles": 1.5}}, ["[shake] shake_cycles", "whole number"]),
     ({"shake": {"scene": {"integrator": 3}}}, ["[shake.scene] integrator", "string"]),
     ({"shake": {"scene": 3}}, ["scene", "table"]),
+    ({"shake": {"scene": {"timestep": 0.0}}}, ["[shake.scene] timestep", "(0, 0.02]"]),
+    ({"shake": {"scene": {"impratio": 0.5}}}, ["[shake.scene] impratio", ">= 1"]),
+    ({"shake": {"scene": {"cone": "round"}}}, ["[shake.scene]", "cone", "elliptic"]),
+    ({"sampler": {"strategy": "random"}}, ["strategy", "plausible", "broad"]),
+    ({"sampler": {"require_antipodal": "no"}}, ["[sampler] require_antipodal", "true or false"]),
+    ({"sampler": {"max_palm_gap": -0.01}}, ["[sampler] max_palm_gap", ">= 0"]),
 ])
 def test_bad_configs_are_refused_with_the_key(tables, words):
     with pytest.raises(ConfigError) as info:

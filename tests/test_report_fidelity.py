@@ -76,3 +76,10 @@ def test_fidelity_figure_and_gallery_pick(tmp_path):
     assert picked == sorted(picked, key=lambda i: ("abc".index(objects[i]), i))
     assert picked == gallery.pick_gallery(objects, k=6, seed=0)
     assert len(gallery.pick_gallery(objects, k=50, seed=0)) == len(objects)
+
+
+def test_wilson_interval_of_hand_solved_proportions():
+    low, high = fidelity.wilson(8, 20)  # p = 0.4, n = 20: 0.219-0.613 (Wilson 1927)
+    assert (low, high) == pytest.approx((0.2188, 0.6134), abs=1e-4)
+    assert fidelity.wilson(0, 10)[0] == pytest.approx(0.0, abs=1e-12)
+    assert fidelity.wilson(10, 10)[1] == pytest.approx(1.0, abs=1e-12)

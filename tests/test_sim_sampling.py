@@ -77,10 +77,16 @@ def test_kinematic_autograsp_reaches_a_can_from_the_side_and_nothing_from_far_aw
 def test_sampler_config_refuses_bad_values_and_an_impossible_budget():
     with pytest.raises(ConfigError, match="unknown sampler setting"):
         SamplerConfig.from_dict({"elevation": 3})
-    with pytest.raises(ConfigError, match="below the table"):
+    with pytest.raises(ConfigError, match="min_elevation: must be >= 0"):
         SamplerConfig(min_elevation=-10.0)
     with pytest.raises(ConfigError, match="probabilities"):
         SamplerConfig(preshapes=((0.0, 0.8), (60.0, 0.5)))
+    with pytest.raises(ConfigError, match=r"\[sampler\] require_antipodal: expected true or"):
+        SamplerConfig(require_antipodal="no")
+    with pytest.raises(ConfigError, match=r"\[sampler\] approach_jitter: expected a finite"):
+        SamplerConfig(approach_jitter=float("nan"))
+    with pytest.raises(ConfigError, match=r"\[sampler\] max_attempts: expected a whole"):
+        SamplerConfig.from_dict({"max_attempts": 2.5})
     cfg = SamplerConfig.from_dict({"preshapes": [[0, 0.5]], "curl_range": [0.2, 0.4]})
     assert cfg.preshapes == ((0.0, 0.5),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
     sampler = _sampler("cd_case", max_attempts=1, min_elevation=0.0, max_elevation=0.0)
@@ -184,3 +190,43 @@ def test_palm_gap_of_a_palm_10_mm_from_a_box_face():
     assert plausible.palm_gap(closed, box) == 0.0
     palm[:3, 3] = [0.5, 0.0, 0.06]  # beside it: no ray hits
     assert plausible.palm_gap(closed, box) == float("inf")
+
+
+def test_the_can_is_never_closed_along_its_axis():
+    sampler, proposals = _approaches("soda_can", n=60)
+    e1 = sampler.axes[0]
+    assert len(proposals) > 20
+    # 122 mm is within the hand's span, but a person does not close on the two rims
+    assert all(abs(np.dot(pose[:3, 1], e1)) < np.sin(np.deg2rad(60)) for pose, _, _ in proposals)
+
+
+def _closed(sampler, points, normals, links, preshape=0.0, palm_z=None):
+    """A synthetic closed grasp of the sampler's object at rest (world frame)."""
+    rest = sampler.scene.object_pose
+    palm = np.eye(4)
+    palm[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]  # palm +z pointing down
+    top = float(np.max(sampler.scene.object.mesh.vertices[:, 2])) + rest[2, 3]
+    palm[:3, 3] = [sampler.com[0], sampler.com[1], top + (palm_z or 0.0)]
+    return ClosedGrasp(Grasp(sampler.scene.object.name, (0, 0, 0.3), (1, 0, 0, 0),
+                             preshape=(preshape,) * 3), palm, rest, 0.0, np.zeros(3),
+                       np.zeros(3), np.zeros((3, 3)), np.asarray(points, float),
+                       np.asarray(normals, float), np.ones(len(points)), tuple(links))
+
+
+def test_plausibility_rules_reject_what_a_person_would_not_keep():
+    sampler = _sampler("soda_can")
+    c = sampler.com
+    side = [[c[0] - 0.033, c[1], c[2]], [c[0] + 0.033, c[1], c[2]]]
+    opposed = [[1, 0, 0], [-1, 0, 0]]
+    good = _closed(sampler, side, opposed, ("f3_distal", "f1_distal"), preshape=0.5)
+    assert sampler.plausible_reasons(good) == []
+    same_side = _closed(sampler, side, [[1, 0, 0], [1, 0, 0]], ("f3_distal", "f1_distal"),
+                        preshape=0.5)
+    assert any("face each other" in r for r in sampler.plausible_reasons(same_side))
+    high = [[p[0], p[1], p[2] + 0.05] for p in side]  # 50 mm above the com: > 25% of 122 mm
+    assert any("centre of mass" in r for r in sampler.plausible_reasons(
+        _closed(sampler, high, opposed, ("f3_distal", "f1_distal"), preshape=0.5)))
+    far = _closed(sampler, side, opposed, ("f3_distal", "f1_distal"), palm_z=0.03)
+    assert any("power grasp whose palm is 30 mm" in r for r in sampler.plausible_reasons(far))
+    near = _closed(sampler, side, opposed, ("f3_distal", "f1_distal"), palm_z=0.01)
+    assert sampler.plausible_reasons(near) == []

@@ -10,7 +10,6 @@ from graspsim.sim import (
     SceneSettings,
     ShakeConfig,
     reference_grasp,
-    reference_grasps,
     shake,
     shake_scene,
 )
@@ -151,23 +150,36 @@ def test_flat_objects_rest_on_a_riser_in_the_shake_scene(name):
     assert scene.sensor(data.sensordata, "object_table")[0] > 0  # resting on the riser
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["cd_case", "cereal_box", "coil", "pitcher", "remote",
-                                  "soap_dispenser", "soda_can", "water_bottle", "martini_glass"])
-def test_every_reference_grasp_behaves_as_expected(name):
-    """'hold' references hold in at least 9 of 10 trials, 'fail' ones in at most 5 (seed 0).
+def _reference_cases():
+    """(object, grasp name) of every shipped reference grasp, read without building anything;
+    the CD case's edge_pinch is a strict expected failure (see below)."""
+    import json
 
-    The CD case's edge_pinch is the exception, kept as filed: its open fingertips land on the
-    case's top corners (contact normals about 68 degrees below the horizontal), where lifting
-    would need a friction coefficient of about 2.5 against the pads' 0.8.
-    """
-    for grasp in reference_grasps(name):
-        result = shake(grasp, trials=10, seed=0)
-        held = sum(t.success for t in result.trials)
-        assert result.statuses["unstable"] == 0 and result.statuses["invalid"] == 0
-        if (name, grasp.name) == ("cd_case", "edge_pinch"):
-            assert held <= 5  # the known miss: see the docstring
-        elif grasp.expect == "hold":
-            assert held >= 9, (grasp.name, [t.reason for t in result.trials])
-        else:
-            assert held <= 5, (grasp.name, held)
+    from graspsim.paths import OBJECTS_DIR
+
+    cases = []
+    for name in ["cd_case", "cereal_box", "coil", "pitcher", "remote", "soap_dispenser",
+                 "soda_can", "water_bottle", "martini_glass"]:
+        for g in json.loads((OBJECTS_DIR / name / "grasps.json").read_text())["grasps"]:
+            marks = ()
+            if (name, g["name"]) == ("cd_case", "edge_pinch"):
+                marks = pytest.mark.xfail(strict=True, reason=(
+                    "kept as filed: its open fingertips land on the case's top corners (contact "
+                    "normals about 68 degrees below the horizontal), where lifting needs a "
+                    "friction coefficient of about 2.5 against the pads' 0.8"))
+            cases.append(pytest.param(name, g["name"], marks=marks, id=f"{name}-{g['name']}"))
+    return cases
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, grasp_name", _reference_cases())
+def test_every_reference_grasp_behaves_as_expected(name, grasp_name):
+    """'hold' references hold in at least 9 of 10 trials, 'fail' ones in at most 5 (seed 0)."""
+    grasp = reference_grasp(name, grasp_name)
+    result = shake(grasp, trials=10, seed=0)
+    held = sum(t.success for t in result.trials)
+    assert result.statuses["unstable"] == 0 and result.statuses["invalid"] == 0
+    if grasp.expect == "hold":
+        assert held >= 9, [t.reason for t in result.trials]
+    else:
+        assert held <= 5, held

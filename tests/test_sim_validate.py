@@ -2,12 +2,14 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from graspsim.cli import main
 from graspsim.sim import ShakeConfig, rigs
 from graspsim.sim.scene import SceneSettings
-from graspsim.sim.validate import Check, shake_peak, validate
+from graspsim.sim.trajectory import shake_peak
+from graspsim.sim.validate import Check, validate
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +33,19 @@ def test_pinch_threshold_is_coulombs_within_a_few_percent(report):
             assert abs(c.measured / c.expected - 1.0) < 0.03, c.to_dict()
 
 
-def test_the_accelerating_pinch_uses_the_shake_peak():
+def test_the_accelerating_pinch_uses_the_commanded_shake_peak(report):
     accel, speed = shake_peak(ShakeConfig())
-    assert accel == pytest.approx(0.05 * (4 * 3.141592653589793) ** 2)
-    assert speed == pytest.approx(0.05 * 4 * 3.141592653589793)
+    omega = 2 * np.pi * 2.0
+    # the sinusoid's rise and fade over a quarter period triple the peak acceleration
+    assert 2.9 * 0.05 * omega ** 2 < accel < 3.1 * 0.05 * omega ** 2
+    assert 1.0 * 0.05 * omega < speed < 1.25 * 0.05 * omega
+    for c in report.checks:
+        if c.name.startswith("pinch_accel"):
+            mu, force = (float(v.rstrip("N")) for v in
+                         (part.split("=")[1] for part in c.name.split()[1:]))
+            assert 2 * mu * force / c.expected - rigs.GRAVITY == pytest.approx(accel, rel=1e-9)
+    gentle = ShakeConfig(shake_amplitude=0.02)
+    assert shake_peak(gentle)[0] == pytest.approx(0.4 * accel, rel=1e-6)
 
 
 def test_a_soft_friction_setting_fails_the_checks():

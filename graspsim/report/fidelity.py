@@ -71,8 +71,20 @@ def alignment_deg(quaternions: np.ndarray, principal_axes: np.ndarray,
     return angle
 
 
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95% by default) of a proportion k / n."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(centre - half), float(centre + half)
+
+
 def _rates(rate: np.ndarray, threshold: float) -> dict:
+    held = int(np.sum(rate >= threshold - 1e-9))
     return {"n": int(len(rate)), "base_rate": float(np.mean(rate >= threshold - 1e-9)),
+            "base_rate_95": wilson(held, len(rate)),
             "intermediate": float(np.mean((rate > 0) & (rate < 1))),
             "zero": float(np.mean(rate == 0)), "mean": float(np.mean(rate))}
 
@@ -222,13 +234,14 @@ def fidelity_markdown(fidelity: dict, figure) -> str:
               f"{ALIGNED_DEG:g} degrees of any principal axis. T-RO 2012 found aligned grasps "
               f"robust {_pct(TRO_2012['aligned'])} of the time against "
               f"{_pct(TRO_2012['not aligned'])}.", "",
-              "| Definition | Band | Grasps | Base rate | Mean rate |",
-              "|:---|:---|---:|---:|---:|"]
+              "| Definition | Band | Grasps | Base rate | 95% interval | Mean rate |",
+              "|:---|:---|---:|---:|---:|---:|"]
     for kind, key in (("thesis skewness", "skewness_bands"), ("T-RO alignment",
                                                               "alignment_bands")):
         for b in s[key]:
+            low, high = b["base_rate_95"]
             lines.append(f"| {kind} | {b['band']} | {b['n']} | {_pct(b['base_rate'])} | "
-                         f"{b['mean']:.2f} |")
+                         f"{_pct(low)}-{_pct(high)} | {b['mean']:.2f} |")
     total = sum(s["failure_modes"].values())
     lines += ["", "### How trials failed", "",
               f"{total} failed trials: " + ", ".join(

@@ -127,13 +127,12 @@ def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_comman
         object_height_gain=gain, contacts_end=links, deepest_penetration=deepest,
         tracking_error=tracking, max_object_speed=max_speed,
         simulated_seconds=len(sensordata) * line.dt)
-    if on_table or gain < config.min_lift or not touching:
-        held_at_end = False
-    elif total[0] >= config.max_slip or total[1] >= config.max_rotation:
-        held_at_end = True
-    else:
+    beyond = total[0] >= config.max_slip or total[1] >= config.max_rotation
+    if not (on_table or gain < config.min_lift or not touching or beyond):
         outcome.status = "success"
         return outcome
+    # in the hand and off the support at the end: it failed by moving in the hand
+    held_at_end = touching and not on_table
     mode, phase, when, reason = _failure(sensor, sensordata, world[:, 2] - rest_height, pos,
                                          quat, line, config, shaken, held_at_end)
     outcome.failure_mode, outcome.failure_phase = mode, phase
@@ -160,10 +159,12 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
 
     The outcome rule itself looks at the last step only (:func:`evaluate`); this explains it.
     Modes (:data:`FAILURE_MODES`): ``never_lifted`` (the object never rose ``min_lift`` off the
-    table during the lift), ``dropped_lift`` (it rose, then was lost for good before the lift
-    ended), ``dropped_shake`` (lost for good after the lift: ``phase`` names the segment,
-    shake_x/y/z, twist or hold), ``slipped`` (held at the end, but moved beyond ``max_slip`` /
-    ``max_rotation`` in the palm: ``phase`` names the segment where it went past for good).
+    support in the hand during the lift, or is held at the end but not that high), ``dropped_lift``
+    (it rose, then was lost for good before the lift ended), ``dropped_shake`` (lost for good
+    after the lift: ``phase`` names the segment, shake_x/y/z, twist or hold), ``slipped`` (in the
+    hand and off the support at the end, but moved beyond ``max_slip`` / ``max_rotation`` in the
+    palm: ``phase`` names the segment where it went past for good; an object that slid down out
+    of the lift height but is still held is a slip, not a drop).
     "For good": the time is the start of the final run of lost (or beyond-limit) steps.
     """
     dt = line.dt
@@ -171,7 +172,12 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
     if held_at_end:
         trans = np.linalg.norm(pos[lift0:] - pos[lift0], axis=1)
         rot = _quat_angle_deg(quat[lift0], quat[lift0:])
-        k = lift0 + _run_start((trans >= config.max_slip) | (rot >= config.max_rotation))
+        past = (trans >= config.max_slip) | (rot >= config.max_rotation)
+        if not past[-1]:  # in the hand, within the slip limits, but not raised min_lift
+            return ("never_lifted", "lift", None,
+                    f"never lifted: held, but only {1000 * max(gain[-1], 0.0):.0f} mm above "
+                    f"its rest at the end ({1000 * config.min_lift:.0f} mm needed)")
+        k = lift0 + _run_start(past)
         phase = "lift" if k < lift1 else _segment(k, line, config)
         return ("slipped", phase, k * dt,
                 f"the object slipped {1000 * trans[-1]:.0f} mm / {rot[-1]:.0f} deg in the hand "
@@ -194,7 +200,7 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
                 f"dropped during the lift at {when:.2f} s ({_how(sensor, sensordata, k)})")
     phase = _segment(k, line, config)
     return ("dropped_shake", phase, when,
-            f"dropped while shaking ({_words(phase)}) at {when:.2f} s "
+            f"dropped after the lift, during the {_words(phase)}, at {when:.2f} s "
             f"({_how(sensor, sensordata, k)})")
 
 

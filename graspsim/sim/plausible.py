@@ -28,8 +28,9 @@ Proposal (:func:`propose`), in the world frame of the object at rest:
    (palm +y, from F3 towards F1/F2) lies along a principal axis perpendicular to the approach
    whose extent is between ``min_width`` and ``max_width`` (the Barrett closes around 15 to 200
    mm: its finger pivots are 100 mm apart and each finger reaches 125 mm); around the long axis
-   when it can (``around_probability``: a wrap), rolled by ``roll_jitter`` degrees. No such
-   axis: no candidate.
+   when it can (``around_probability``: a wrap), always around it for an elongated object (a
+   person does not close a hand on a can's top and bottom rims, or a remote's two ends), rolled
+   by ``roll_jitter`` degrees. No such axis: no candidate.
 3. *Near the centre of mass* (``centre_offset``, ``aim_jitter``): the aim point is the centre
    of mass moved along the remaining axis by up to ``centre_offset`` of the object's extent
    there, plus a little jitter across it.
@@ -45,7 +46,7 @@ Proposal (:func:`propose`), in the world frame of the object at rest:
 Acceptance (:meth:`graspsim.sim.sampling.GraspSampler.accept`, after the dynamic closing):
 two fingers touch (``min_fingers``), two real contacts on different links are antipodal within
 the object's friction cone (``require_antipodal``: the line between them lies inside both
-cones, Nguyen's two-contact force closure, so the thumb or palm really opposes a finger), the
+cones, Nguyen's two-contact condition, so the thumb or palm really opposes a finger), the
 contacts' centroid lies within ``max_centre_offset`` of the object's length from the centre of
 mass along e1 (not the neck of a bottle, not the top corner of a tall box), a power grasp's palm
 face lies within ``max_palm_gap`` of the object (:func:`palm_gap`: in the taxonomy of human
@@ -143,6 +144,8 @@ def propose(sampler, rng: np.random.Generator):
         if not _allowed(approach, elevations):
             return None
     spans = closing_axes(axes, extents, approach, cfg.min_width, cfg.max_width)
+    if extents[0] / extents[1] >= cfg.max_end_aspect:
+        spans = [span for span in spans if span[2] != 0]  # elongated: close across e1 only
     if not spans:
         return None
     around = [span for span in spans if span[2] != 0]  # closing lines across the long axis
@@ -179,7 +182,9 @@ def antipodal(points: np.ndarray, normals: np.ndarray, links, mu: float) -> bool
 
     points (k, 3), normals (k, 3) unit, the directions the hand pushes (into the object),
     links (k,) names. Two contacts i, j are antipodal when the segment from i to j lies inside
-    both friction cones (half-angle atan mu): the pair can squeeze the object in equilibrium.
+    both friction cones (half-angle atan mu): the pair can squeeze the object in equilibrium
+    (Nguyen's two-finger force closure; a rotation about the line between them is resisted only
+    by the contacts' torsional friction, condim 4, and by any further contacts).
     """
     half = np.arctan(mu)
     cos_half = np.cos(half)

@@ -298,9 +298,9 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
     creep = float(np.linalg.norm(in_palm() - before))
     edge = min(0.1, speed / accel / 2.0)
     acc = acceleration_profile(accel, dt, hold=max(speed / accel - edge, 0.0), edge=edge)
-    speed = np.cumsum(acc) * dt
+    speeds = np.cumsum(acc) * dt
     poses = np.repeat(palm[None], len(acc), axis=0)
-    poses[:, 2, 3] += np.cumsum(speed) * dt
+    poses[:, 2, 3] += np.cumsum(speeds) * dt
     ctrl = np.repeat(still[None], len(acc), axis=0)
     ctrl[:, hand.wrist_ctrl_ids] = hand.wrist_ctrl_trajectory(poses, dt)
     start, lag = in_palm().copy(), 0.0
@@ -309,7 +309,7 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
         mujoco.mj_step(model, data)
         lag = max(lag, float(np.linalg.norm(in_palm() - start)))
     warnings = int(sum(w.number for w in data.warning))
-    return {"creep_m": creep, "lag_per_speed": lag / float(speed.max()),
+    return {"creep_m": creep, "lag_per_speed": lag / float(speeds.max()),
             "net_m": float(np.linalg.norm(in_palm() - start)),
-            "peak_speed": float(speed.max()), "warnings": warnings,
+            "peak_speed": float(speeds.max()), "warnings": warnings,
             "held": bool(data.xpos[box][2] > 0.9)}

@@ -40,7 +40,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
+from graspsim.errors import ConfigError, GraspsimError, check_field_types, refuse_unknown_keys
 from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
 from graspsim.sim.grasp import Grasp
@@ -112,6 +112,12 @@ class SamplerConfig:
     max_centre_offset: float = 0.25
 
     def __post_init__(self):
+        check_field_types(self, "[sampler]")
+        negative = [f.name for f in dataclasses.fields(self)
+                    if isinstance(f.default, float) and getattr(self, f.name) < 0]
+        if negative:
+            raise ConfigError(f"[sampler] {negative[0]}: must be >= 0, got "
+                              f"{getattr(self, negative[0])!r}")
         if self.strategy not in STRATEGIES:
             raise ConfigError(f"sampler strategy must be one of {list(STRATEGIES)}, got "
                               f"{self.strategy!r}")

@@ -33,11 +33,17 @@ from graspsim.assets.hand import BARRETT_XML, BarrettHand
 from graspsim.assets.kinematics import BODIES as HAND_BODIES
 from graspsim.assets.objects import ObjectModel
 from graspsim.assets.objects import load as load_object
-from graspsim.errors import ConfigError
+from graspsim.errors import ConfigError, check_field_types
 from graspsim.sim.grasp import quat_to_mat
 
 HAND_PREFIX = "barrett/"
 TABLE_HALF_SIZE = (0.5, 0.5, 0.02)  # metres: a 1 m x 1 m table, 4 cm thick, top at z = 0
+
+
+INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,25 +64,30 @@ class SceneSettings:
     cone: str = "elliptic"
     table_friction: float = 0.5
 
+    def __post_init__(self):
+        check_field_types(self, "[shake.scene]")
+        if not 0.0 < self.timestep <= 0.02:
+            raise ConfigError(f"[shake.scene] timestep: {self.timestep!r} s must lie in (0, 0.02] "
+                              "(the hand's design step is 0.002)")
+        if self.impratio < 1.0:
+            raise ConfigError(f"[shake.scene] impratio: {self.impratio!r} must be >= 1 "
+                              "(MuJoCo's default is 1; the shake scene's 100)")
+        if self.noslip_iterations < 0 or self.table_friction <= 0:
+            raise ConfigError("[shake.scene] noslip_iterations must be >= 0 and table_friction "
+                              "> 0")
+        if self.integrator.lower() not in INTEGRATORS or self.cone.lower() not in CONES:
+            raise ConfigError(f"[shake.scene] integrator must be one of {sorted(INTEGRATORS)} "
+                              f"and cone one of {sorted(CONES)}, got {self.integrator!r} / "
+                              f"{self.cone!r}")
+
     def apply(self, opt) -> None:
         """Set these options on a compiled model's ``opt`` (an ``MjOption``), so that rigs
         built outside the shake scene (``graspsim validate``) step with the scene's physics."""
         opt.timestep = self.timestep
         opt.impratio = self.impratio
         opt.noslip_iterations = self.noslip_iterations
-        integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
-                       "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-                       "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-                       "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
-        cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
-                 "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
-        try:
-            opt.integrator = integrators[self.integrator.lower()]
-            opt.cone = cones[self.cone.lower()]
-        except KeyError as exc:
-            raise ConfigError(f"[shake.scene] integrator must be one of {sorted(integrators)} "
-                              f"and cone one of {sorted(cones)}, got {self.integrator!r} / "
-                              f"{self.cone!r}") from exc
+        opt.integrator = INTEGRATORS[self.integrator.lower()]
+        opt.cone = CONES[self.cone.lower()]
 
 
 @dataclasses.dataclass(frozen=True)

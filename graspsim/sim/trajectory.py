@@ -155,3 +155,27 @@ def perturbation(rng: np.random.Generator, config: ShakeConfig) -> dict:
         "friction_factor": float(1.0 + config.friction_noise * rng.uniform(-1.0, 1.0)),
         "shake_phases": rng.uniform(0.0, 2.0 * np.pi, size=len(config.shake_axes) + 1),
     }
+
+
+def shake_peak(config: ShakeConfig, dt: float | None = None,
+               n_phases: int = 24) -> tuple[float, float]:
+    """(acceleration m/s^2, speed m/s): the largest the commanded palm position reaches while
+    shaking, over ``n_phases`` shake phases evenly spaced in [0, 2 pi).
+
+    The sinusoid's rise and fade (a half cosine over a quarter period) add curvature at the ends
+    of each segment, so the peak acceleration is up to three times amplitude x (2 pi f)^2
+    (24.4 against 7.9 m/s^2 with the defaults).
+    """
+    dt = dt or config.scene.timestep
+    line = timeline(config, dt)
+    s0, s1 = line.phases["shake"]
+    if s1 - s0 < 3:
+        return 0.0, 0.0
+    accel = speed = 0.0
+    for phase in np.linspace(0.0, 2.0 * np.pi, n_phases, endpoint=False):
+        phases = np.full(len(config.shake_axes) + 1, phase)
+        pos = palm_trajectory(np.eye(4), config, line, phases)[s0 - 1:s1 + 1, :3, 3]
+        vel = np.diff(pos, axis=0) / dt
+        speed = max(speed, float(np.linalg.norm(vel, axis=1).max()))
+        accel = max(accel, float(np.linalg.norm(np.diff(vel, axis=0), axis=1).max() / dt))
+    return accel, speed

@@ -9,7 +9,10 @@ compares it with the analytic one:
   load up to m g = 2 mu F (Coulomb). Measured: the heaviest box (bisection, 0.1% steps) that
   slips under 1 mm; for mu in {0.3, 0.6, 1.0} and F in {5, 15} N; within 10%.
 - ``pinch_accel``: the same while the pads accelerate upward at a, the shake's peak
-  acceleration (amplitude x (2 pi f)^2, 7.9 m/s^2 by default): m (g + a) = 2 mu F; within 10%.
+  acceleration (the largest the commanded palm reaches,
+  :func:`graspsim.sim.trajectory.shake_peak`: 24.4 m/s^2 by default, three times
+  amplitude x (2 pi f)^2 where each segment's sinusoid rises and fades): m (g + a) = 2 mu F;
+  within 10%.
 - ``twist``: two single-point pads (condim 4) resist a twist about the pinch axis up to
   2 mu_t F, mu_t the object's torsional coefficient; F in {5, 15} N; within 20%.
 - ``hand_creep``: the Barrett hand holding a 0.5 kg box by friction alone creeps under 1 mm in
@@ -17,8 +20,9 @@ compares it with the analytic one:
 - ``hand_accel_lag``: while the wrist accelerates, MuJoCo sizes contact forces against the mass
   matrix before ``implicitfast`` integrates the wrist servo's damping implicitly, so a held
   object lags its hand in proportion to the speed gained and catches up as the hand slows
-  (mujoco issue 3443, limitation 1). Measured: the lag at the shake's peak speed; bound: a tenth
-  of the slip a trial may show (``max_slip``), so the artefact cannot decide an outcome.
+  (mujoco issue 3443, limitation 1). Measured: the lag at the shake's peak speed (0.74 m/s by
+  default); bound: a tenth of the slip a trial may show (``max_slip``), so the artefact cannot
+  decide an outcome.
 - ``fingertip_force``: each finger closing on a fixed block pushes 15 N (the design value of
   ``models/barrett``), within 15%.
 - ``closing_time``: the hand closes freely in about 1 s (Barrett's specification), within 20%.
@@ -35,6 +39,7 @@ from graspsim.assets import hand_measure
 from graspsim.assets.hand import FINGERS, FINGERTIP_FORCE_N
 from graspsim.sim import rigs
 from graspsim.sim.config import ShakeConfig
+from graspsim.sim.trajectory import shake_peak
 
 #: Friction coefficients and squeezing forces (N) of the pinch checks.
 PINCH_MU = (0.3, 0.6, 1.0)
@@ -71,7 +76,9 @@ class Check:
         return abs(self.measured / self.expected - 1.0) <= self.tolerance
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "measured": float(self.measured),
+        """JSON-ready; a measurement that could not be made (NaN: MuJoCo warned) is null."""
+        measured = float(self.measured) if np.isfinite(self.measured) else None
+        return {"name": self.name, "measured": measured,
                 "expected": float(self.expected), "tolerance": float(self.tolerance),
                 "unit": self.unit, "kind": self.kind, "passed": self.passed,
                 "detail": self.detail}
@@ -101,12 +108,6 @@ class ValidationReport:
             rows.append(f"| {c.name} | {c.measured:.4g} | {c.expected:.4g} | {tol} | {c.unit} "
                         f"| {'yes' if c.passed else 'NO'} |")
         return "\n".join(rows)
-
-
-def shake_peak(config: ShakeConfig) -> tuple[float, float]:
-    """(acceleration m/s^2, speed m/s) at the peak of the shake's sinusoid."""
-    omega = 2.0 * np.pi * config.shake_frequency
-    return config.shake_amplitude * omega ** 2, config.shake_amplitude * omega
 
 
 def pinch_checks(config: ShakeConfig) -> list[Check]:
@@ -145,6 +146,8 @@ def twist_checks(config: ShakeConfig) -> list[Check]:
 def hand_checks(config: ShakeConfig) -> list[Check]:
     accel, speed = shake_peak(config)
     held = rigs.hand_hold(config.scene, accel=accel, speed=speed)
+    if not held["held"]:  # the box fell out of the hand: neither number means anything
+        held["warnings"] = held["warnings"] or 1
     checks = [
         Check("hand_creep 0.5kg 10s", 1000 * held["creep_m"] if not held["warnings"]
               else float("nan"), 1.0, 0.0, "mm", kind="max",
