@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# Offscreen rendering as the Makefile sets it, also for a plain `pytest` run: a test module that
+# imports mujoco before graspsim would otherwise fix MuJoCo's GL backend to GLFW.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @pytest.fixture

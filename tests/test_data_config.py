@@ -54,7 +54,7 @@ def test_the_hash_depends_on_settings_not_on_spelling():
     ({"shake": {"shake_cycles": 1.5}}, ["[shake] shake_cycles", "whole number"]),
     ({"shake": {"scene": {"integrator": 3}}}, ["[shake.scene] integrator", "string"]),
     ({"shake": {"scene": 3}}, ["scene", "table"]),
-    ({"shake": {"scene": {"timestep": 0.0}}}, ["[shake.scene] timestep", "(0, 0.02]"]),
+    ({"shake": {"scene": {"timestep": 0.0}}}, ["[shake.scene] timestep", "(0, 0.1]"]),
     ({"shake": {"scene": {"impratio": 0.5}}}, ["[shake.scene] impratio", ">= 1"]),
     ({"shake": {"scene": {"cone": "round"}}}, ["[shake.scene]", "cone", "elliptic"]),
     ({"sampler": {"strategy": "random"}}, ["strategy", "plausible", "broad"]),

@@ -53,12 +53,16 @@ def test_failure_reasons_say_how_and_when():
     shaken = shake(reference_grasp("cereal_box", "palm_face"), trials=6, seed=1,
                    config=ShakeConfig(mass_scale=4.0))
     assert any(t.failure_mode == "dropped_shake" for t in shaken.trials)
-    pinch = shake(reference_grasp("cereal_box", "top_pinch"), trials=6, seed=1)
+    pinch = shake(reference_grasp("cereal_box", "top_pinch"), trials=6, seed=1,
+                  config=ShakeConfig(friction_scale=0.7))
     slipped = [t for t in pinch.trials if t.failure_mode == "slipped"]
     assert slipped
-    for t in shaken.trials + slipped:
+    for t in shaken.trials:
         assert t.failure_phase in ("shake_x", "shake_y", "shake_z", "twist", "hold")
         assert 3.0 <= t.failure_time <= line_end
+    for t in slipped:  # slips may begin while the object is being lifted
+        assert t.failure_phase in ("lift", "shake_x", "shake_y", "shake_z", "twist", "hold")
+        assert 2.0 <= t.failure_time <= line_end
         assert f"shake along {t.failure_phase[-1]}" in t.reason or t.failure_phase in t.reason
     assert all(t.failure_mode == "" and t.failure_time is None
                for t in pinch.trials if t.success)
@@ -73,9 +77,9 @@ def test_success_does_not_rise_with_a_tenfold_mass_nor_fall_with_doubled_frictio
     assert rates[1] < 0.5  # 4.5 kg is beyond what 15 N fingertips hold by friction
     pinch = reference_grasp("cereal_box", "top_pinch")
     rates = [shake(pinch, trials=6, seed=1, config=ShakeConfig(friction_scale=f)).success_rate
-             for f in (1.0, 2.0)]
+             for f in (0.7, 1.0)]
     assert rates[1] >= rates[0]
-    assert rates[1] > rates[0]  # the pinch slips at mu 0.7 and holds at 1.4
+    assert rates[1] > rates[0]  # the pinch slips at mu 0.49 and holds at 0.7
 
 
 @pytest.mark.slow
@@ -152,7 +156,7 @@ def test_flat_objects_rest_on_a_riser_in_the_shake_scene(name):
 
 def _reference_cases():
     """(object, grasp name) of every shipped reference grasp, read without building anything;
-    the CD case's edge_pinch is a strict expected failure (see below)."""
+    the CD case's edge_pinch and the cereal box's top_pinch are strict expected failures."""
     import json
 
     from graspsim.paths import OBJECTS_DIR
@@ -167,6 +171,11 @@ def _reference_cases():
                     "kept as filed: its open fingertips land on the case's top corners (contact "
                     "normals about 68 degrees below the horizontal), where lifting needs a "
                     "friction coefficient of about 2.5 against the pads' 0.8"))
+            if (name, g["name"]) == ("cereal_box", "top_pinch"):
+                marks = pytest.mark.xfail(strict=True, reason=(
+                    "kept as filed ('fail'): it slipped only through a time-step artefact; with "
+                    "the artefact-free wrist drive, and with the old one at dt <= 1 ms, it "
+                    "holds 8-10 of 10"))
             cases.append(pytest.param(name, g["name"], marks=marks, id=f"{name}-{g['name']}"))
     return cases
 

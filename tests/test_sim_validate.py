@@ -24,7 +24,8 @@ def test_every_check_passes_with_the_scene_settings(report):
     assert sum(n.startswith("pinch_static") for n in names) == 6
     assert sum(n.startswith("pinch_accel") for n in names) == 6
     assert sum(n.startswith("twist") for n in names) == 2
-    assert {"hand_creep 0.5kg 10s", "hand_accel_lag", "closing_time"} <= set(names)
+    assert {"hand_creep 0.5kg 10s", "hand_accel_lag", "hand_twist_lag",
+            "closing_time"} <= set(names)
 
 
 def test_pinch_threshold_is_coulombs_within_a_few_percent(report):
@@ -56,6 +57,18 @@ def test_a_soft_friction_setting_fails_the_checks():
     assert "hand_creep 0.5kg 10s" in failed
     assert any(n.startswith("twist") for n in failed)
     assert any(n.startswith("pinch_accel") for n in failed)
+
+
+def test_an_implicit_drive_lags_where_the_explicit_one_does_not():
+    # implicitfast integrates the wrist servos' damping after the contact forces are sized:
+    # the held box lags (mujoco issue 3443); Euler integrates it explicitly
+    peaks = dict(accel=24.4, speed=0.74, twist_accel=255.0, twist_speed=7.7)
+    euler = rigs.hand_hold(SceneSettings(integrator="Euler"), **peaks)
+    implicit = rigs.hand_hold(SceneSettings(integrator="implicitfast"), **peaks)
+    assert euler["held"] and implicit["held"]
+    assert implicit["lag_per_speed"] > 100 * euler["lag_per_speed"]
+    assert implicit["twist_lag_deg"] > 10 * euler["twist_lag_deg"]
+    assert euler["lag_per_speed"] * 0.74 < 1e-4 and euler["twist_lag_deg"] < 0.1
 
 
 def test_an_overloaded_pinch_slips_and_a_light_one_holds():

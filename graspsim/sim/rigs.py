@@ -23,6 +23,7 @@ import numpy as np
 from graspsim.assets.hand import BARRETT_XML, FINGER_CLOSE, BarrettHand
 from graspsim.assets.object_mjcf import CONTACT, ROLLING_FRICTION, TORSIONAL_FRICTION
 from graspsim.sim.scene import SceneSettings
+from graspsim.sim.trajectory import axis_rotation
 
 GRAVITY = 9.81
 #: Half-sizes (m) of the pinched box: 40 mm between the pads, 60 x 60 mm faces.
@@ -238,7 +239,8 @@ HAND_BOX_HALF = (0.04, 0.025, 0.03)  # palm x (along gravity), palm y (closing),
 
 
 def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
-              hold: float = 10.0, accel: float = 7.9, speed: float = 0.63) -> dict:
+              hold: float = 10.0, accel: float = 24.4, speed: float = 0.74,
+              twist_accel: float = 255.0, twist_speed: float = 7.7) -> dict:
     """The Barrett hand (``barrett.xml`` with the scene's options) pinches a free box.
 
     The palm faces sideways (approach = world +x), so gravity pulls along the finger pads and
@@ -246,12 +248,16 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
     (1.2 s) and settle (0.3 s); gravity ramps in over :data:`RAMP`; the hand holds still for
     ``hold`` s; then the wrist raises it with upward acceleration ``accel`` until it moves at
     ``speed`` (defaults: the shake's peak acceleration and speed), then slows at a quarter of
-    ``accel`` to rest (:func:`acceleration_profile`).
+    ``accel`` to rest (:func:`acceleration_profile`); last, the wrist twists about the approach
+    axis with angular acceleration ``twist_accel`` until it turns at ``twist_speed`` (the twist's
+    peaks), and slows to rest the same way.
 
     Returns creep_m (the box's displacement in the palm frame over the hold, from 0.5 s after
     gravity is full), lag_per_speed (s: the largest displacement in the palm while moving
     divided by the largest speed, i.e. metres of lag per m/s), net_m (displacement from before
-    the move to the end), peak_speed (m/s) and warnings (count).
+    the move to the end), peak_speed (m/s), twist_lag_deg (the largest rotation of the box in
+    the palm while twisting), twist_net_deg (its rotation from before the twist to the end),
+    warnings (count) and held (the box still in the hand at the end).
     """
     spec = mujoco.MjSpec.from_file(str(BARRETT_XML))
     spec.option.gravity = [0.0, 0.0, 0.0]
@@ -308,8 +314,31 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
         data.ctrl[:] = row
         mujoco.mj_step(model, data)
         lag = max(lag, float(np.linalg.norm(in_palm() - start)))
+    net = float(np.linalg.norm(in_palm() - start))
+
+    def palm_rotation():
+        return data.xmat[hand.palm_id].reshape(3, 3).T @ data.xmat[box].reshape(3, 3)
+
+    def angle(r):
+        return float(np.degrees(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))))
+
+    end = poses[-1]
+    edge = min(0.1, twist_speed / twist_accel / 2.0)
+    acc = acceleration_profile(twist_accel, dt, hold=max(twist_speed / twist_accel - edge, 0.0),
+                               edge=edge)
+    turn = np.cumsum(np.cumsum(acc) * dt) * dt
+    twist = np.repeat(end[None], len(acc), axis=0)
+    twist[:, :3, :3] = end[:3, :3] @ axis_rotation(np.array([0.0, 0.0, 1.0]), turn)
+    ctrl = np.repeat(still[None], len(acc), axis=0)
+    ctrl[:, hand.wrist_ctrl_ids] = hand.wrist_ctrl_trajectory(twist, dt)
+    before, twist_lag = palm_rotation(), 0.0
+    for row in ctrl:
+        data.ctrl[:] = row
+        mujoco.mj_step(model, data)
+        twist_lag = max(twist_lag, angle(before.T @ palm_rotation()))
     warnings = int(sum(w.number for w in data.warning))
     return {"creep_m": creep, "lag_per_speed": lag / float(speeds.max()),
-            "net_m": float(np.linalg.norm(in_palm() - start)),
+            "twist_lag_deg": twist_lag, "twist_net_deg": angle(before.T @ palm_rotation()),
+            "net_m": net,
             "peak_speed": float(speeds.max()), "warnings": warnings,
             "held": bool(data.xpos[box][2] > 0.9)}

@@ -55,19 +55,22 @@ class SceneSettings:
         (a held 0.5 kg box creeps 0.08 mm/s at 100, 0.76 mm/s at 10).
     noslip_iterations : MuJoCo's post-solver slip removal; 0 (off) by default: it costs about
         2x and the elliptic cone with impratio 100 already holds objects.
+    integrator : "Euler" (actuator damping explicit): with "implicitfast" a held object lags its
+        accelerating hand and marginal grasps' labels depend on the time step
+        (models/barrett/README.md, log 9; ``graspsim validate``'s lag checks).
     """
 
     timestep: float = 0.002
     impratio: float = 100.0
     noslip_iterations: int = 0
-    integrator: str = "implicitfast"
+    integrator: str = "Euler"
     cone: str = "elliptic"
     table_friction: float = 0.5
 
     def __post_init__(self):
         check_field_types(self, "[shake.scene]")
-        if not 0.0 < self.timestep <= 0.02:
-            raise ConfigError(f"[shake.scene] timestep: {self.timestep!r} s must lie in (0, 0.02] "
+        if not 0.0 < self.timestep <= 0.1:
+            raise ConfigError(f"[shake.scene] timestep: {self.timestep!r} s must lie in (0, 0.1] "
                               "(the hand's design step is 0.002)")
         if self.impratio < 1.0:
             raise ConfigError(f"[shake.scene] impratio: {self.impratio!r} must be >= 1 "

@@ -179,3 +179,22 @@ def shake_peak(config: ShakeConfig, dt: float | None = None,
         speed = max(speed, float(np.linalg.norm(vel, axis=1).max()))
         accel = max(accel, float(np.linalg.norm(np.diff(vel, axis=0), axis=1).max() / dt))
     return accel, speed
+
+
+def twist_peak(config: ShakeConfig, dt: float | None = None,
+               n_phases: int = 24) -> tuple[float, float]:
+    """(angular acceleration rad/s^2, angular speed rad/s): the largest the commanded twist about
+    the approach axis reaches, over ``n_phases`` phases (255 and 7.7 with the defaults)."""
+    dt = dt or config.scene.timestep
+    line = timeline(config, dt)
+    t0, t1 = line.phases["twist"]
+    if t1 - t0 < 3:
+        return 0.0, 0.0
+    accel = speed = 0.0
+    for phase in np.linspace(0.0, 2.0 * np.pi, n_phases, endpoint=False):
+        phases = np.full(len(config.shake_axes) + 1, phase)
+        rot = palm_trajectory(np.eye(4), config, line, phases)[t0 - 1:t1 + 1, :3, :3]
+        omega = np.diff(np.unwrap(np.arctan2(rot[:, 1, 0], rot[:, 0, 0]))) / dt
+        speed = max(speed, float(abs(omega).max()))
+        accel = max(accel, float(abs(np.diff(omega)).max() / dt))
+    return accel, speed

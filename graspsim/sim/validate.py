@@ -18,11 +18,16 @@ compares it with the analytic one:
 - ``hand_creep``: the Barrett hand holding a 0.5 kg box by friction alone creeps under 1 mm in
   10 s.
 - ``hand_accel_lag``: while the wrist accelerates, MuJoCo sizes contact forces against the mass
-  matrix before ``implicitfast`` integrates the wrist servo's damping implicitly, so a held
-  object lags its hand in proportion to the speed gained and catches up as the hand slows
-  (mujoco issue 3443, limitation 1). Measured: the lag at the shake's peak speed (0.74 m/s by
-  default); bound: a tenth of the slip a trial may show (``max_slip``), so the artefact cannot
-  decide an outcome.
+  matrix before an implicit integrator (``implicitfast``) integrates the wrist servo's damping,
+  so a held object lags its hand in proportion to the speed gained and slips where friction is
+  near its limit (mujoco issue 3443, limitation 1; the scene's ``Euler`` integrates actuator
+  damping explicitly and shows almost none). Measured: the lag at the shake's peak speed (0.74
+  m/s by default); bound: a tenth of the slip a trial may show (``max_slip``).
+- ``hand_twist_lag``: the same artefact about the approach axis while the wrist twists at the
+  twist's peak angular acceleration and speed (255 rad/s^2, 7.7 rad/s by default); bound: a
+  tenth of ``max_rotation``. With ``implicitfast`` and a wrist without rotational armature (the
+  arm's wrist drive's inertia) the box lags 2.9 degrees here, and marginal grasps' labels changed
+  with the time step.
 - ``fingertip_force``: each finger closing on a fixed block pushes 15 N (the design value of
   ``models/barrett``), within 15%.
 - ``closing_time``: the hand closes freely in about 1 s (Barrett's specification), within 20%.
@@ -39,7 +44,7 @@ from graspsim.assets import hand_measure
 from graspsim.assets.hand import FINGERS, FINGERTIP_FORCE_N
 from graspsim.sim import rigs
 from graspsim.sim.config import ShakeConfig
-from graspsim.sim.trajectory import shake_peak
+from graspsim.sim.trajectory import shake_peak, twist_peak
 
 #: Friction coefficients and squeezing forces (N) of the pinch checks.
 PINCH_MU = (0.3, 0.6, 1.0)
@@ -145,7 +150,9 @@ def twist_checks(config: ShakeConfig) -> list[Check]:
 
 def hand_checks(config: ShakeConfig) -> list[Check]:
     accel, speed = shake_peak(config)
-    held = rigs.hand_hold(config.scene, accel=accel, speed=speed)
+    twist_accel, twist_speed = twist_peak(config)
+    held = rigs.hand_hold(config.scene, accel=accel, speed=speed, twist_accel=twist_accel,
+                          twist_speed=twist_speed)
     if not held["held"]:  # the box fell out of the hand: neither number means anything
         held["warnings"] = held["warnings"] or 1
     checks = [
@@ -157,6 +164,11 @@ def hand_checks(config: ShakeConfig) -> list[Check]:
               detail=f"lag of the held box behind the wrist at the shake's peak speed "
               f"{speed:.2f} m/s ({1000 * held['lag_per_speed']:.2f} mm per m/s); bound: a "
               "tenth of max_slip"),
+        Check("hand_twist_lag", held["twist_lag_deg"] if not held["warnings"]
+              else float("nan"), config.max_rotation / 10, 0.0, "deg", kind="max",
+              detail=f"rotation of the held box in the palm while the wrist twists at the "
+              f"twist's peak ({twist_accel:.0f} rad/s^2 up to {twist_speed:.1f} rad/s); bound: "
+              "a tenth of max_rotation"),
     ]
     for finger in FINGERS:
         force = hand_measure.fingertip_force(finger, 0.6, options=config.scene)

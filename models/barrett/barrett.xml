@@ -19,8 +19,8 @@
 <mujoco model="barrett">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- log 9: 2 ms step, implicitfast for the stiff wrist and finger servos, elliptic cones. -->
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="100"/>
+  <!-- log 9: 2 ms step, Euler (explicit actuator damping: no drive lag in held objects), elliptic cones. -->
+  <option timestep="0.002" integrator="Euler" cone="elliptic" impratio="100"/>
 
   <!-- One user number per site: a virtual contact's friction coefficient (log 11). -->
   <size nuser_site="1"/>
@@ -51,13 +51,14 @@
         <site group="4" type="sphere" size="0.003" rgba="0.9 0.1 0.1 1"/>
       </default>
 
-      <!-- log 5, 6: wrist servos, kp and kv per axis; no ctrlrange (targets are world offsets). -->
+      <!-- log 5, 6: wrist servos, kp and kv per axis; no ctrlrange (targets are world offsets);
+           the hinges carry the arm wrist drive's reflected inertia (armature, log 6). -->
       <default class="wrist_slide">
         <joint type="slide" damping="0" armature="0"/>
         <position kp="20000" kv="350" forcerange="-400 400"/>
       </default>
       <default class="wrist_hinge">
-        <joint type="hinge" damping="0" armature="0"/>
+        <joint type="hinge" damping="0" armature="0.01"/>
         <position kp="300" kv="3" forcerange="-60 60"/>
       </default>
       <!-- log 7: spread, both knuckles coupled 1:1 by an equality, driven by one stiff servo. -->
