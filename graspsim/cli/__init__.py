@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "graspsim.cli.validate",
     "graspsim.cli.generate",
     "graspsim.cli.export",
+    "graspsim.cli.verify",
     "graspsim.cli.evaluate",
     "graspsim.cli.render",
     "graspsim.cli.reproduce",

@@ -45,6 +45,7 @@ from graspsim.data.config import GenerateConfig
 from graspsim.data.jobs import make_tasks, object_key
 from graspsim.data.record import schema
 from graspsim.errors import GraspsimError
+from graspsim.integrity import check_files, file_digest
 
 MANIFEST = "_manifest.json"
 REJECTED = "_rejected.arrow"
@@ -312,6 +313,7 @@ class DatasetStore:
         sch = schema(meta)
         order = {t.grasp_id: k for k, t in enumerate(self.tasks)}
         rows = sorted(self.records.values(), key=lambda r: order[r["grasp_id"]])
+        checksums = self.manifest.setdefault("checksums", {})
         for position, name in enumerate(objects):
             if name not in self._changed:
                 continue
@@ -320,6 +322,7 @@ class DatasetStore:
             if ok:
                 table = pa.Table.from_pylist(ok, schema=sch)
                 _atomic_write(path, lambda p, t=table: pq.write_table(t, p))
+                checksums[path.name] = {**file_digest(path), "rows": len(ok)}
         rejected = [r for r in rows if r["status"] != "ok"]
         if rejected:
             table = pa.Table.from_pylist(rejected, schema=sch)
@@ -329,6 +332,11 @@ class DatasetStore:
                     writer.write_table(t)
 
             _atomic_write(self.root / REJECTED, write)
+            checksums[REJECTED] = {**file_digest(self.root / REJECTED), "rows": len(rejected)}
+        for name in [n for n in checksums if not (self.root / n).is_file()]:
+            del checksums[name]
+        # the shards first, then the manifest that vouches for them (atomic writes both)
+        self._write_manifest()
         self._changed.clear()
         self._last_compact = time.monotonic()
 
@@ -385,12 +393,18 @@ def read_manifest(root: str | Path) -> dict:
 def read_dataset(root: str | Path, rejected: bool = False) -> pa.Table:
     """The dataset's table: the labelled grasps (the shards, in order); with ``rejected`` also
     the unlabelled, unsampled and error records, all sorted by object (config order) and index.
+    Each file read is first checked against the manifest's checksum
+    (:func:`graspsim.integrity.check_files`: DatasetIntegrityError, with the fix, if it differs).
     """
     root = Path(root)
     manifest = read_manifest(root)
     objects = manifest["config"]["dataset"]["objects"]
     sch = schema()
-    tables = [pq.read_table(p, schema=sch) for p in sorted(root.glob("part-*.parquet"))]
+    shards = sorted(root.glob("part-*.parquet"))
+    names = [p.name for p in shards] + ([REJECTED] if rejected and (root / REJECTED).is_file()
+                                        else [])
+    check_files(root, names)  # refuses a corrupted, truncated or unrecorded shard
+    tables = [pq.read_table(p, schema=sch) for p in shards]
     if rejected and (root / REJECTED).is_file():
         with pa_ipc.open_file(str(root / REJECTED)) as reader:
             tables.append(reader.read_all())

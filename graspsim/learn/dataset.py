@@ -17,6 +17,7 @@ import pyarrow.csv as pa_csv
 import pyarrow.dataset as pa_ds
 
 from graspsim.errors import GraspsimError
+from graspsim.integrity import check_files
 from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
 
 
@@ -161,7 +162,9 @@ def read_grasps(
 ) -> LabelledGrasps:
     """Read a labelled table: a Parquet file, a directory of Parquet shards, or a CSV file.
 
-    Only the named columns are read. See :func:`grasps_from_columns` for the arguments.
+    Only the named columns are read. See :func:`grasps_from_columns` for the arguments. The
+    shards of a ``graspsim generate`` folder are checked against its manifest's checksums
+    first (:func:`graspsim.integrity.check_files`).
     """
     path = Path(path)
     if not path.exists():
@@ -173,6 +176,8 @@ def read_grasps(
         shards = sorted(p for p in path.rglob("*.parquet") if p.is_file())
         if not shards:
             raise DatasetError(f"dataset folder {path} holds no *.parquet file")
+        # a graspsim dataset folder: every shard must match its manifest's checksum
+        check_files(path, [p.name for p in shards if p.parent == path])
         table = _read_parquet([str(p) for p in shards], wanted, path)
     elif path.suffix.lower() == ".csv":
         try:

@@ -1,0 +1,38 @@
+"""``graspsim verify DIR``: check a dataset folder against its manifest's checksums."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "verify", help="check a dataset folder's shards against its manifest",
+        description="Check every shard of a graspsim generate folder against the SHA-256, size "
+        "and row count its manifest recorded, that no shard is unknown to the manifest, and that "
+        "the journal agrees with the manifest. Exit status 0 when the folder is sound, 1 when "
+        "something is wrong (the message says how to rebuild it), 2 when it is no dataset.")
+    p.add_argument("dataset", type=Path, help="the dataset folder")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_verify)
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from graspsim.data.verify import verify
+
+    report = verify(args.dataset)
+    if args.json:
+        print(json.dumps(report.to_dict()))
+        return 0 if report.ok else 1
+    for name, entry in report.files.items():
+        print(f"{'ok ' if entry['ok'] else 'BAD'} {name}: {entry['rows']} rows, "
+              f"{entry['bytes']} bytes")
+    for note in report.notes:
+        print(f"note: {note}")
+    for problem in report.problems:
+        print(f"problem: {problem}")
+    summary = report.to_dict()
+    print(f"{args.dataset}: " + ("sound" if report.ok else "DAMAGED: " + summary["fix"]))
+    return 0 if report.ok else 1

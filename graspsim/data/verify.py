@@ -1,0 +1,93 @@
+"""``graspsim verify DIR``: is a dataset folder what its manifest says it is?
+
+Checks every file the manifest vouches for (SHA-256 and size, :mod:`graspsim.integrity`), that
+each shard opens and holds the recorded number of rows, that no shard is unknown to the
+manifest, and that the journal's records parse and agree with the manifest's counts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.ipc as pa_ipc
+import pyarrow.parquet as pq
+
+from graspsim.data.dataset import JOURNAL, JOURNAL_DIR, REJECTED, read_manifest
+from graspsim.integrity import _fix, problems, recorded
+
+
+@dataclasses.dataclass
+class VerifyReport:
+    root: Path
+    problems: list[str]
+    notes: list[str]
+    files: dict[str, dict]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def to_dict(self) -> dict:
+        return {"dataset": str(self.root), "ok": self.ok, "problems": self.problems,
+                "notes": self.notes, "files": self.files,
+                "fix": _fix(self.root) if self.problems else None}
+
+
+def _rows(path: Path) -> int:
+    if path.name == REJECTED:
+        with pa_ipc.open_file(str(path)) as reader:
+            return reader.read_all().num_rows
+    return pq.read_metadata(path).num_rows
+
+
+def verify(root: str | Path) -> VerifyReport:
+    """Check a dataset folder (DatasetDirError if it holds no readable manifest)."""
+    root = Path(root)
+    manifest = read_manifest(root)
+    found = problems(root)
+    notes, files = [], {}
+    checksums = recorded(root) or {}
+    for name, expected in sorted(checksums.items()):
+        path = root / name
+        entry = {"bytes": expected.get("bytes"), "rows": expected.get("rows"), "ok": True}
+        if any(p.startswith(f"{name} ") for p in found):
+            entry["ok"] = False
+        elif path.is_file():
+            try:
+                rows = _rows(path)
+            except (pa.ArrowInvalid, OSError) as exc:
+                found.append(f"{name} cannot be read ({exc})")
+                entry["ok"] = False
+            else:
+                if expected.get("rows") is not None and rows != expected["rows"]:
+                    found.append(f"{name} holds {rows} rows, {expected['rows']} recorded")
+                    entry["ok"] = False
+        files[name] = entry
+    journal = root / JOURNAL_DIR / JOURNAL
+    ids = set()
+    if journal.is_file():
+        lines = journal.read_bytes().split(b"\n")
+        for k, line in enumerate(lines):
+            if not line.strip():
+                continue
+            try:
+                ids.add(json.loads(line)["grasp_id"])
+            except (json.JSONDecodeError, KeyError, TypeError):
+                if k == len(lines) - 1:
+                    notes.append("the journal's last line is torn (a killed job); the next "
+                                 "'graspsim generate' on the folder cuts it off")
+                else:
+                    found.append(f"{JOURNAL_DIR}/{JOURNAL} line {k + 1} is not a record")
+    else:
+        notes.append("no journal: the shards cannot be rebuilt if they are damaged")
+    counts = manifest.get("counts") or {}
+    if journal.is_file() and counts and sum(counts.values()) != len(ids):
+        found.append(f"the journal holds {len(ids)} grasps, the manifest counts "
+                     f"{sum(counts.values())}")
+    if not manifest.get("complete"):
+        notes.append(f"incomplete: {len(ids)} of {manifest.get('tasks')} grasps done (rerun "
+                     "'graspsim generate' to resume)")
+    return VerifyReport(root, found, notes, files)
