@@ -313,9 +313,12 @@ class GraspSampler:
     def fingers_reaching(self, pose: np.ndarray, spread: float, curl: float,
                          step: float = 0.04) -> tuple[str, ...]:
         """GraspIt!'s autoGrasp, kinematically: close every finger in ``step`` rad increments;
-        a finger stops at its first contact, except a fingertip on the table, which slides on as
-        the real finger's breakaway lets it. Returns the fingers whose first contact is the
-        object (a cheap filter before the dynamic closing)."""
+        a finger stops at its first contact. With the broad strategy a fingertip on the table
+        slides on, as the real finger's breakaway lets it; the plausible strategy stops it there
+        too (the dynamic closing jams a fingertip on the riser or table: on the remote 139 of 200
+        candidates that passed the sliding rule ended with fewer than two fingers on it).
+        Returns the fingers whose first contact is the object (a cheap filter before the
+        dynamic closing)."""
         closure = np.full(3, curl)
         moving = [True, True, True]
         reached = []
@@ -327,7 +330,8 @@ class GraspSampler:
                 f = finger_of.get(hand_geom)
                 if f is None or not moving[f]:
                     continue
-                if other not in self.object_geoms and hand_geom in self.distal_geoms:
+                if (other not in self.object_geoms and hand_geom in self.distal_geoms
+                        and self.config.strategy == "broad"):
                     continue  # a fingertip on the table slides on (the breakaway bends it)
                 moving[f] = False
                 if other in self.object_geoms:
