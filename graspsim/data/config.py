@@ -141,6 +141,9 @@ class GenerateConfig:
         _known_keys("[sampler]", SamplerConfig, sampler_table)
         _check_types("[sampler]", SamplerConfig, sampler_table)
         shake_table = dict(tables["shake"])
+        preset = shake_table.pop("preset", None)
+        if preset is not None and not isinstance(preset, str):
+            raise ConfigError(f"[shake] preset: expected a protocol name, got {preset!r}")
         _known_keys("[shake]", ShakeConfig, shake_table)
         scene = shake_table.get("scene", {})
         if not isinstance(scene, dict):
@@ -155,6 +158,8 @@ class GenerateConfig:
             sampler = SamplerConfig.from_dict(sampler_table)
         except (TypeError, ValueError) as exc:
             raise ConfigError(f"[sampler]: {exc}") from None
+        if preset is not None:
+            shake_table["preset"] = preset
         try:
             shake = ShakeConfig.from_dict(shake_table)
         except (TypeError, ValueError) as exc:

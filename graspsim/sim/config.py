@@ -99,9 +99,17 @@ class ShakeConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> ShakeConfig:
-        """A config from plain values (TOML/JSON); unknown keys are refused by name."""
-        refuse_unknown_keys(data, cls, "shake")
+        """A config from plain values (TOML/JSON); unknown keys are refused by name. A
+        ``preset`` key (:data:`PRESETS`) starts from that protocol; the other keys override it
+        (``scene`` keys one by one)."""
         data = dict(data)
+        name = data.pop("preset", None)
+        refuse_unknown_keys(data, cls, "shake")
+        if name is not None:
+            base = preset_values(name)
+            scene = {**base.get("scene", {}), **data.get("scene", {})} \
+                if isinstance(data.get("scene", {}), dict) else data["scene"]
+            data = {**base, **data, **({"scene": scene} if scene else {})}
         if "scene" in data:
             scene = data["scene"]
             if not isinstance(scene, dict):
@@ -110,7 +118,44 @@ class ShakeConfig:
             data["scene"] = SceneSettings(**scene)
         return cls(**data)
 
+    @classmethod
+    def preset(cls, name: str, **overrides) -> ShakeConfig:
+        """The named protocol of :data:`PRESETS`, with ``overrides`` (plain values)."""
+        return cls.from_dict({"preset": name, **overrides})
+
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
         out["shake_axes"] = list(self.shake_axes)
         return out
+
+
+#: Named shake protocols: the settings each changes from the defaults, and the trials per grasp
+#: it is meant for (``[dataset] trials``). "reference" is the protocol the first labels were
+#: made with: every phase as documented on :class:`ShakeConfig`, 10 trials. "fast" keeps the
+#: shake (+-5 cm along x, y, z at 2 Hz, +-30 degrees of twist, the same rule and perturbations)
+#: with shorter approach, settling, lift and hold, one cycle per shake segment, a 3 ms step and 5
+#: trials (at least 4 must hold: the same 0.8): on a fixed set of 153 sampled grasps its labels
+#: agree with the reference's as well as two seeds of the reference agree with each other, at
+#: about a fifth of the CPU time (``experiments/benchmarks/label_cost.py``).
+PRESETS = {
+    "reference": {"trials": 10, "shake": {}},
+    "fast": {"trials": 5, "shake": {
+        "approach_time": 0.2, "backoff": 0.03, "close_time": 0.9, "settle_time": 0.1,
+        "lift_time": 0.5, "shake_cycles": 1, "twist_cycles": 1, "hold_time": 0.1,
+        "scene": {"timestep": 0.003}}},
+}
+
+
+def preset_values(name: str) -> dict:
+    """The [shake] values of preset ``name`` (ConfigError naming the presets otherwise)."""
+    if name not in PRESETS:
+        raise ConfigError(f"[shake] preset: unknown protocol {name!r}; choose one of "
+                          f"{sorted(PRESETS)}")
+    return {k: (dict(v) if isinstance(v, dict) else v)
+            for k, v in PRESETS[name]["shake"].items()}
+
+
+def preset_trials(name: str) -> int:
+    """Trials per grasp the preset is meant for."""
+    preset_values(name)
+    return int(PRESETS[name]["trials"])

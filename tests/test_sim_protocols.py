@@ -1,0 +1,54 @@
+"""Named shake protocols: the reference and the fast one, from Python and from TOML."""
+
+from __future__ import annotations
+
+import pytest
+
+from graspsim.data.config import GenerateConfig
+from graspsim.errors import ConfigError
+from graspsim.sim import ShakeConfig
+from graspsim.sim.config import PRESETS, preset_trials, preset_values
+from graspsim.sim.trajectory import timeline
+
+
+def test_the_reference_preset_is_the_default_protocol():
+    assert ShakeConfig.preset("reference") == ShakeConfig()
+    assert preset_trials("reference") == 10
+    line = timeline(ShakeConfig(), 0.002)
+    assert line.steps == 3750  # 7.5 s of 2 ms steps
+
+
+def test_the_fast_preset_keeps_the_shake_and_shortens_the_rest():
+    fast, ref = ShakeConfig.preset("fast"), ShakeConfig()
+    for key in ("shake_amplitude", "shake_frequency", "shake_axes", "twist_amplitude",
+                "pose_noise", "angle_noise", "mass_noise", "friction_noise", "min_lift",
+                "max_slip", "max_rotation", "success_threshold"):
+        assert getattr(fast, key) == getattr(ref, key), key  # same shake, rule, perturbations
+    assert fast.shake_cycles == 1 and fast.twist_cycles == 1
+    assert fast.scene.timestep == pytest.approx(0.003) and fast.scene.integrator == "Euler"
+    assert preset_trials("fast") == 5  # at least 4 of 5 must hold: the same 0.8
+    steps = timeline(fast, fast.scene.timestep).steps
+    assert steps * 5 < 3750 * 10 / 4.5  # under a fifth of the reference's steps per grasp
+
+
+def test_presets_take_overrides_and_refuse_unknown_names():
+    cfg = ShakeConfig.preset("fast", hold_time=0.3, scene={"impratio": 50.0})
+    assert cfg.hold_time == 0.3 and cfg.scene.impratio == 50.0
+    assert cfg.scene.timestep == pytest.approx(0.003)  # the preset's step kept
+    with pytest.raises(ConfigError, match="unknown protocol 'slow'"):
+        ShakeConfig.preset("slow")
+    with pytest.raises(ConfigError, match="unknown shake setting"):
+        ShakeConfig.from_dict({"preset": "fast", "shake_cyles": 2})
+    assert set(PRESETS) == {"reference", "fast"} and preset_values("fast")["lift_time"] == 0.5
+
+
+def test_a_toml_preset_resolves_to_the_same_hash_as_its_values():
+    named = GenerateConfig.from_dict({"dataset": {"objects": ["soda_can"]},
+                                      "shake": {"preset": "fast"}})
+    values = preset_values("fast")
+    scene = values.pop("scene")
+    spelled = GenerateConfig.from_dict({"dataset": {"objects": ["soda_can"]},
+                                        "shake": {**values, "scene": scene}})
+    assert named.shake == spelled.shake and named.hash == spelled.hash
+    with pytest.raises(ConfigError, match="preset"):
+        GenerateConfig.from_dict({"dataset": {"objects": ["soda_can"]}, "shake": {"preset": 3}})
