@@ -1,7 +1,8 @@
 """``graspsim generate`` and ``graspsim export`` end to end on experiments/quick.toml.
 
 One uninterrupted run with two local workers is the reference; a run killed with SIGKILL and
-rerun, and a run on a Dask LocalCluster, must give the same rows. Only the timing columns (wall
+rerun, and a run on a real Dask scheduler with worker processes (one of them killed with
+SIGKILL mid-run), must give the same rows. Only the timing columns (wall
 seconds, ``TIMING_COLUMNS``) are left out of the comparisons.
 """
 
@@ -139,17 +140,63 @@ def test_ctrl_c_saves_the_grasps_done_and_exits_130(reference, tmp_path):
     assert _rows(out).equals(saved_rows)
 
 
-def test_a_dask_cluster_gives_the_same_dataset(reference, tmp_path):
-    from distributed import LocalCluster
+def _dask(*args, log):
+    """Start a ``dask`` command line (scheduler or worker) as its own process group."""
+    return subprocess.Popen([os.path.join(os.path.dirname(sys.executable), "dask"), *args],
+                            stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
-    out = tmp_path / "dask"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster:
-        code, text = _run("generate", "--config", QUICK, "--out", out, "--scheduler",
-                          cluster.scheduler_address, "--quiet", "--json")
-    assert code == 0
-    assert "Dask" in json.loads(text)["executor"]
-    assert _rows(out).equals(_rows(reference[0]))
+
+def _stop(*procs):
+    for proc in procs:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+
+
+def test_a_real_dask_cluster_survives_a_killed_worker_and_gives_the_same_rows(reference,
+                                                                               tmp_path):
+    """A ``dask scheduler`` and two ``dask worker`` processes, started as a user would; one
+    worker is killed with SIGKILL while the job runs: the scheduler hands its grasps to the
+    other and the dataset's rows equal the local pool's."""
+    config = tmp_path / "quick4.toml"
+    config.write_text(QUICK.read_text().replace("grasps_per_object = 2",
+                                                "grasps_per_object = 4"))
+    assert "grasps_per_object = 4" in config.read_text()
+    sfile = tmp_path / "scheduler.json"
+    log = open(tmp_path / "dask.log", "w")  # noqa: SIM115 - closed below
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                      "--scheduler-file", str(sfile), log=log)
+    workers = []
+    try:
+        deadline = time.monotonic() + 60
+        while not sfile.is_file() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = json.loads(sfile.read_text())["address"]
+        workers = [_dask("worker", address, "--nworkers", "1", "--nthreads", "1",
+                         "--no-nanny", "--no-dashboard", log=log) for _ in range(2)]
+        out = tmp_path / "dask"
+        job = subprocess.Popen([sys.executable, "-m", "graspsim", "generate", "--config",
+                                str(config), "--out", str(out), "--scheduler", address,
+                                "--quiet", "--json"], stdout=subprocess.PIPE, text=True)
+        journal = out / JOURNAL_DIR / JOURNAL
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and job.poll() is None:
+            if journal.is_file() and journal.read_bytes().count(b"\n") >= 2:
+                break
+            time.sleep(0.1)
+        assert job.poll() is None, "the job ended before a worker could be killed"
+        os.killpg(workers[0].pid, signal.SIGKILL)  # mid-run, grasps in flight on it
+        text, _ = job.communicate(timeout=600)
+    finally:
+        _stop(*workers, scheduler)
+        log.close()
+    assert job.returncode == 0, (tmp_path / "dask.log").read_text()[-3000:]
+    result = json.loads(text)
+    assert "Dask cluster" in result["executor"] and result["complete"]
+    rows = _rows(out)
+    assert rows.num_rows == 12
+    first_two = rows.filter(pc.less(rows.column("index"), 2))  # the reference's grasps
+    assert first_two.equals(_rows(reference[0]))
 
 
 def test_a_mismatched_output_folder_is_refused_unless_overwrite(reference, tmp_path, capsys):
