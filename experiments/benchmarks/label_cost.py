@@ -1,0 +1,186 @@
+"""Benchmark: what a label costs under a shake protocol, and whether it is the same label.
+
+On a fixed, seeded set of sampled grasps over all nine objects (``--per-object`` each, sampled
+once with the reference protocol's scene, as ``graspsim generate`` samples them), it shakes
+every grasp under:
+
+- the reference protocol ``--reference-seeds`` times (3), with other trial seeds each: the
+  mean agreement of its pairs of runs is the noise floor, the share of grasps whose label
+  survives a rerun with other perturbations; no protocol can be expected to agree with the
+  reference better than the reference agrees with itself;
+- the fast protocol ``--fast-seeds`` times (2), with seeds of its own: ``label_agreement`` is
+  the mean agreement over every (fast run, reference run) pair (a grasp without a valid trial
+  in either run of a pair is left out of that pair and counted in ``n_unlabelled``).
+
+One pair of runs agrees on a share that varies by about 0.02 from seed to seed on 150-200
+grasps (the binomial error of a 0.95 share), as much as the target's tolerance; the means over
+pairs are what the target compares.
+
+``speedup`` is the reference's CPU seconds of shake trials per labelled grasp (the mean over its
+runs) over the fast one's (the same), each trial loop timed with ``time.process_time`` in the worker
+that ran it; sampling and scoring are timed beside it, not in it. Each lever of the fast
+protocol is also timed on its own on a subset of the grasps (``--lever-grasps`` per object):
+the 3 ms step, the shorter phases, the fewer trials. Runs use both cores (one worker process
+each, one MuJoCo thread). Prints one JSON line; the agreement target is
+``label_agreement >= noise_floor_agreement - 0.02`` at ``speedup >= 5``.
+
+    .venv/bin/python experiments/benchmarks/label_cost.py [--per-object 24] [--workers 2]
+        [--reference reference] [--fast fast] [--reference-seeds 3] [--fast-seeds 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import json
+import multiprocessing
+import os
+import time
+
+import numpy as np
+
+OBJECTS = ("cd_case", "cereal_box", "coil", "pitcher", "remote", "soap_dispenser", "soda_can",
+           "water_bottle", "martini_glass")
+_RUNNERS: dict = {}
+
+
+def _runner(name: str, shake: dict):
+    from graspsim.sim import ShakeConfig, TrialRunner, shake_scene
+
+    key = (name, json.dumps(shake, sort_keys=True))
+    if key not in _RUNNERS:
+        config = ShakeConfig.from_dict(shake)
+        _RUNNERS[key] = TrialRunner(shake_scene(name, config.scene), config)
+    return _RUNNERS[key]
+
+
+def sample_task(args) -> dict:
+    """Sample grasp ``index`` of ``name`` as the generator does, then score it."""
+    name, index, seed, shake = args
+    from graspsim.data.jobs import object_key
+    from graspsim.scoring import score
+    from graspsim.sim.sampling import GraspSampler, SamplerConfig
+
+    runner = _runner(name, shake)
+    start = time.process_time()
+    sampled = GraspSampler(runner, SamplerConfig()).sample(
+        np.random.default_rng([seed, object_key(name), index, 0]), name=f"{name}-{index}")
+    sampled_s = time.process_time() - start
+    start = time.process_time()
+    score(sampled.closed)
+    return {"grasp": sampled.grasp.to_dict(), "sample_s": sampled_s,
+            "score_s": time.process_time() - start}
+
+
+def shake_task(args) -> tuple:
+    """(success rate, label, CPU seconds) of one grasp under a protocol."""
+    grasp, shake, trials, seed = args
+    from graspsim.sim import Grasp
+
+    grasp = Grasp.from_dict(grasp)
+    runner = _runner(grasp.object, shake)
+    start = time.process_time()
+    result = runner.shake(grasp, trials=trials, seed=seed, nthread=1, with_closed=False)
+    return result.success_rate, result.label, time.process_time() - start
+
+
+def agreement(a: list, b: list) -> tuple[float, int]:
+    pairs = [(x[1], y[1]) for x, y in zip(a, b, strict=True)
+             if x[1] is not None and y[1] is not None]
+    return (sum(p == q for p, q in pairs) / len(pairs) if pairs else float("nan"),
+            len(a) - len(pairs))
+
+
+def base(runs: list) -> float | None:
+    """Share of labelled grasps whose label is success."""
+    labels = [r[1] for r in runs if r[1] is not None]
+    return round(float(np.mean(labels)), 4) if labels else None
+
+
+def per_label(runs: list) -> float:
+    """CPU seconds of shake trials per labelled grasp."""
+    labelled = [r for r in runs if r[1] is not None]
+    return sum(r[2] for r in runs) / max(1, len(labelled))
+
+
+def main() -> None:
+    from graspsim.sim.config import preset_trials, preset_values
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--per-object", type=int, default=24)
+    parser.add_argument("--lever-grasps", type=int, default=4)
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--reference", default="reference")
+    parser.add_argument("--fast", default="fast")
+    parser.add_argument("--seed", type=int, default=0, help="the grasp set's seed")
+    parser.add_argument("--reference-seeds", type=int, default=3)
+    parser.add_argument("--fast-seeds", type=int, default=2)
+    args = parser.parse_args()
+    if args.reference_seeds < 2 or args.fast_seeds < 1:
+        parser.error("--reference-seeds must be >= 2 (a noise floor needs a pair) and "
+                     "--fast-seeds >= 1")
+    start = time.perf_counter()
+    reference = {"preset": args.reference}
+    fast = {"preset": args.fast}
+    ref_trials, fast_trials = preset_trials(args.reference), preset_trials(args.fast)
+    context = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(args.workers, mp_context=context) as pool:
+        tasks = [(name, i, args.seed, reference) for name in OBJECTS
+                 for i in range(args.per_object)]
+        sampled = list(pool.map(sample_task, tasks))
+        grasps = [s["grasp"] for s in sampled]
+
+        def run(shake, trials, seed, subset=None):
+            chosen = grasps if subset is None else subset
+            return list(pool.map(shake_task, [(g, shake, trials, seed) for g in chosen],
+                                 chunksize=2))
+
+        refs = [run(reference, ref_trials, 1000 * (k + 1)) for k in range(args.reference_seeds)]
+        fasts = [run(fast, fast_trials, 100_000 + 1000 * k) for k in range(args.fast_seeds)]
+        subset = [g for k, g in enumerate(grasps) if k % args.per_object < args.lever_grasps]
+        fast_values = preset_values(args.fast)
+        shorter = {k: v for k, v in fast_values.items() if k != "scene"}
+        levers = {
+            "reference": (reference, ref_trials),
+            "step_only": ({"preset": args.reference, "scene": fast_values.get("scene", {})},
+                          ref_trials),
+            "phases_only": ({"preset": args.reference, **shorter}, ref_trials),
+            "trials_only": (reference, fast_trials),
+            "all": (fast, fast_trials),
+        }
+        lever_cost = {name: per_label(run(shake, trials, 1000, subset))
+                      for name, (shake, trials) in levers.items()}
+    floors = [agreement(a, b)[0] for i, a in enumerate(refs) for b in refs[i + 1:]]
+    pairs = [agreement(f, r) for f in fasts for r in refs]
+    floor = float(np.mean(floors))
+    agree = float(np.mean([p[0] for p in pairs]))
+    cost_ref = float(np.mean([per_label(r) for r in refs]))
+    cost_fast = float(np.mean([per_label(f) for f in fasts]))
+    print(json.dumps({
+        "benchmark": "label_cost", "reference": args.reference, "fast": args.fast,
+        "n_grasps": len(grasps), "objects": len(OBJECTS),
+        "trials": {"reference": ref_trials, "fast": fast_trials},
+        "speedup": round(cost_ref / cost_fast, 3),
+        "label_agreement": round(agree, 4),
+        "label_agreement_pairs": [round(p[0], 4) for p in pairs],
+        "noise_floor_agreement": round(floor, 4),
+        "noise_floor_pairs": [round(f, 4) for f in floors],
+        "target_met": bool(agree >= floor - 0.02 and cost_ref / cost_fast >= 5),
+        "n_unlabelled": max(p[1] for p in pairs),
+        "base_rate": {"reference": [base(r) for r in refs], "fast": [base(f) for f in fasts]},
+        "shake_cpu_s_per_label": {"reference": round(cost_ref, 4), "fast": round(cost_fast, 4),
+                                  "reference_runs": [round(per_label(r), 4) for r in refs],
+                                  "fast_runs": [round(per_label(f), 4) for f in fasts]},
+        "levers_cpu_s_per_label": {k: round(v, 4) for k, v in lever_cost.items()},
+        "levers_speedup": {k: round(lever_cost["reference"] / v, 3)
+                           for k, v in lever_cost.items()},
+        "lever_grasps": len(subset),
+        "sample_cpu_s_per_grasp": round(float(np.mean([s["sample_s"] for s in sampled])), 4),
+        "score_cpu_s_per_grasp": round(float(np.mean([s["score_s"] for s in sampled])), 4),
+        "workers": args.workers, "wall_seconds": round(time.perf_counter() - start, 1),
+        "cpu_count": os.cpu_count(), "load_average": round(os.getloadavg()[0], 2),
+    }))
+
+
+if __name__ == "__main__":
+    main()
