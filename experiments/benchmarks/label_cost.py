@@ -18,7 +18,8 @@ pairs are what the target compares.
 
 ``speedup`` is the reference's CPU seconds of shake trials per labelled grasp (the mean over its
 runs) over the fast one's (the same), each trial loop timed with ``time.process_time`` in the worker
-that ran it; sampling and scoring are timed beside it, not in it. Each lever of the fast
+that ran it, the tasks of all runs interleaved (grasp by grasp) so that the shared machine's load
+weighs on both protocols alike; sampling and scoring are timed beside it, not in it. Each lever of the fast
 protocol is also timed on its own on a subset of the grasps (``--lever-grasps`` per object):
 the 3 ms step, the shorter phases, the fewer trials. Runs use both cores (one worker process
 each, one MuJoCo thread). Prints one JSON line; the agreement target is
@@ -130,13 +131,17 @@ def main() -> None:
         sampled = list(pool.map(sample_task, tasks))
         grasps = [s["grasp"] for s in sampled]
 
-        def run(shake, trials, seed, subset=None):
-            chosen = grasps if subset is None else subset
-            return list(pool.map(shake_task, [(g, shake, trials, seed) for g in chosen],
-                                 chunksize=2))
+        def runs(specs, chosen):
+            """Shake ``chosen`` under every (shake, trials, seed) of ``specs``, the tasks of all
+            runs interleaved so that a change of the machine's load hits every run alike."""
+            tasks = [(g, *spec) for g in chosen for spec in specs]
+            done = list(pool.map(shake_task, tasks, chunksize=2))
+            return [done[k::len(specs)] for k in range(len(specs))]
 
-        refs = [run(reference, ref_trials, 1000 * (k + 1)) for k in range(args.reference_seeds)]
-        fasts = [run(fast, fast_trials, 100_000 + 1000 * k) for k in range(args.fast_seeds)]
+        specs = ([(reference, ref_trials, 1000 * (k + 1)) for k in range(args.reference_seeds)]
+                 + [(fast, fast_trials, 100_000 + 1000 * k) for k in range(args.fast_seeds)])
+        shaken = runs(specs, grasps)
+        refs, fasts = shaken[:args.reference_seeds], shaken[args.reference_seeds:]
         subset = [g for k, g in enumerate(grasps) if k % args.per_object < args.lever_grasps]
         fast_values = preset_values(args.fast)
         shorter = {k: v for k, v in fast_values.items() if k != "scene"}
@@ -148,8 +153,8 @@ def main() -> None:
             "trials_only": (reference, fast_trials),
             "all": (fast, fast_trials),
         }
-        lever_cost = {name: per_label(run(shake, trials, 1000, subset))
-                      for name, (shake, trials) in levers.items()}
+        lever_runs = runs([(shake, trials, 1000) for shake, trials in levers.values()], subset)
+        lever_cost = {name: per_label(r) for name, r in zip(levers, lever_runs, strict=True)}
     floors = [agreement(a, b)[0] for i, a in enumerate(refs) for b in refs[i + 1:]]
     pairs = [agreement(f, r) for f in fasts for r in refs]
     floor = float(np.mean(floors))

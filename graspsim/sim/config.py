@@ -134,9 +134,10 @@ class ShakeConfig:
 #: made with: every phase as documented on :class:`ShakeConfig`, 10 trials. "fast" keeps the
 #: shake (+-5 cm along x, y, z at 2 Hz, +-30 degrees of twist, the same rule and perturbations)
 #: with shorter approach, settling, lift and hold, one cycle per shake segment, a 3 ms step and 5
-#: trials (at least 4 must hold: the same 0.8): on a fixed set of 153 sampled grasps its labels
-#: agree with the reference's as well as two seeds of the reference agree with each other, at
-#: about a fifth of the CPU time (``experiments/benchmarks/label_cost.py``).
+#: trials (at least 4 must hold: the same 0.8). It is not the default: on the 216 grasps of
+#: ``experiments/benchmarks/label_cost.py`` it costs 1/4.96 of the reference's shake CPU time, but
+#: its labels agree with the reference's on 0.935 of the grasps where two reference runs agree on
+#: 0.963, beyond the 0.02 the label-cost target allows; use it for quick iterations, not labels.
 PRESETS = {
     "reference": {"trials": 10, "shake": {}},
     "fast": {"trials": 5, "shake": {
