@@ -17,13 +17,13 @@ grasps (the binomial error of a 0.95 share), as much as the target's tolerance; 
 pairs are what the target compares.
 
 ``speedup`` is the reference's CPU seconds of shake trials per labelled grasp (the mean over its
-runs) over the fast one's (the same), each trial loop timed with ``time.process_time`` in the worker
-that ran it, the tasks of all runs interleaved (grasp by grasp) so that the shared machine's load
-weighs on both protocols alike; sampling and scoring are timed beside it, not in it. Each lever of the fast
-protocol is also timed on its own on a subset of the grasps (``--lever-grasps`` per object):
-the 3 ms step, the shorter phases, the fewer trials. Runs use both cores (one worker process
-each, one MuJoCo thread). Prints one JSON line; the agreement target is
-``label_agreement >= noise_floor_agreement - 0.02`` at ``speedup >= 5``.
+runs) over the fast one's (the same), each trial loop timed with ``time.process_time`` in the
+worker that ran it, the tasks of all runs interleaved (grasp by grasp) so that the shared
+machine's load weighs on both protocols alike; sampling and scoring are timed beside it, not in
+it. Each lever of the fast protocol is also timed on its own on a subset of the grasps
+(``--lever-grasps`` per object): the 3 ms step, the shorter phases, the fewer trials. Runs
+use both cores (one worker process each, one MuJoCo thread). Prints one JSON line; the
+agreement target is ``label_agreement >= noise_floor_agreement - 0.02`` at ``speedup >= 5``.
 
     .venv/bin/python experiments/benchmarks/label_cost.py [--per-object 24] [--workers 2]
         [--reference reference] [--fast fast] [--reference-seeds 3] [--fast-seeds 2]
