@@ -46,6 +46,7 @@ from graspsim.assets.decompose import (
     mesh_digest,
     write_parts,
 )
+from graspsim.assets.mesh_input import read_mesh, scale_advice, single_body
 from graspsim.errors import MeshError, UnknownObjectError
 from graspsim.paths import OBJECTS_DIR, user_objects_dir
 
@@ -213,10 +214,7 @@ def prepare_mesh(mesh: trimesh.Trimesh, source: str, scale: float = 1.0) -> trim
                         "export it again from your modelling tool")
     largest = float(mesh.extents.max())
     if largest > MAX_EXTENT_M:
-        raise MeshError(
-            f"{source}: largest extent is {largest:.4g} (after scale {scale:g}); graspsim works in "
-            "metres and no graspable object is over 2 m, so the mesh is probably in millimetres: "
-            "pass --scale 0.001")
+        raise MeshError(f"{source}: {scale_advice(largest, scale)}")
     if min(mesh.extents) < 1e-4:
         raise MeshError(
             f"{source}: the mesh is degenerate: flat, with extents "
@@ -424,7 +422,10 @@ def build_user_mesh(path: str | os.PathLike, mass: float, name: str | None = Non
                     force: bool = False) -> tuple[ObjectModel, dict]:
     """Run a user's mesh file through the same pipeline as the built-in objects.
 
-    path : STL/OBJ/PLY/... readable by trimesh; mass : kg; scale : factor to metres.
+    path : a mesh file (:data:`~graspsim.assets.mesh_input.MESH_FORMATS`: OBJ, STL, PLY, GLB/GLTF,
+    OFF), read by :func:`~graspsim.assets.mesh_input.read_mesh` (texture seams merged, materials
+    ignored) and :func:`~graspsim.assets.mesh_input.single_body` (loose fragments dropped, two
+    solids refused); mass : kg; scale : factor to metres.
     """
     path = Path(path).expanduser()
     if not path.is_file():
@@ -439,18 +440,16 @@ def build_user_mesh(path: str | os.PathLike, mass: float, name: str | None = Non
                         "starting with a letter: pass --name")
     if name in CATALOG:
         raise MeshError(f"{name!r} is a built-in object's name: pass --name with another name")
-    try:
-        loaded = trimesh.load_mesh(path, process=False)
-    except Exception as exc:  # trimesh raises many types for unreadable files
-        raise MeshError(f"{path}: trimesh cannot read it ({exc}); use STL, OBJ or PLY") from exc
-    if isinstance(loaded, trimesh.Scene):
-        loaded = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(True)
+    loaded, notes = read_mesh(path)
+    loaded, fragment_notes = single_body(loaded, str(path))
+    notes += fragment_notes
     mesh = prepare_mesh(loaded, str(path), scale)
     spec = ObjectSpec(
         name=name, builder=None, mass=float(mass), material=material,
         graspit_material={"cardboard": "wood"}.get(material, material),
         size_mm=tuple(float(1000 * e) for e in mesh.extents),
         description=f"user object from {path.name}",
-        notes=(f"Source: {path} (scale {scale:g}).",),
+        notes=(f"Source: {path} (scale {scale:g}).", *(f"Input: {n}." for n in notes)),
     )
-    return build(name, root=root, mesh=mesh, spec=spec, force=force)
+    model, report = build(name, root=root, mesh=mesh, spec=spec, force=force)
+    return model, {**report, "input_notes": notes}

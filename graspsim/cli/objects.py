@@ -25,7 +25,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "the same pipeline: repair/validate, CoACD (cached), inertia, resting pose, MJCF.",
     )
     p.add_argument("targets", nargs="*", metavar="NAME_OR_PATH",
-                   help="built-in object names, or one mesh file (default: all nine)")
+                   help="built-in object names, or one mesh file (OBJ, STL, PLY, GLB/GLTF, OFF) "
+                   "(default: all nine)")
+    p.add_argument("--set", type=Path, metavar="FOLDER",
+                   help="build a set of user objects: the meshes in FOLDER, named in --masses")
+    p.add_argument("--masses", type=Path, metavar="FILE.csv",
+                   help="with --set: a CSV with the columns name, mass (kg) and optionally "
+                   "scale, material, file")
     p.add_argument("--mass", type=float, help="mass in kg (required for a mesh file)")
     p.add_argument("--name", help="name of the user object (default: the file's stem)")
     p.add_argument("--scale", type=float, default=1.0,
@@ -60,9 +66,21 @@ def _is_mesh_path(target: str) -> bool:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
+    if (args.set is None) != (args.masses is None):
+        print("graspsim: error: --set FOLDER and --masses FILE.csv go together", file=sys.stderr)
+        return 2
+    if args.set is not None and (args.targets or args.mass is not None or args.name
+                                 or args.scale != 1.0):
+        print("graspsim: error: --set builds the objects its CSV lists: give no names, files, "
+              "--mass, --name or --scale with it (they are CSV columns)", file=sys.stderr)
+        return 2
     targets = args.targets or objects.builtin_names()
     paths = [t for t in targets if _is_mesh_path(t)]
-    if paths:
+    if args.set is not None:
+        from graspsim.assets.object_sets import build_set
+
+        models = build_set(args.set, args.masses, root=args.out, force=args.force)
+    elif paths:
         if len(targets) != 1:
             print("graspsim: error: build one mesh file at a time, without object names",
                   file=sys.stderr)
@@ -91,6 +109,9 @@ def cmd_build(args: argparse.Namespace) -> int:
             print(f"{row['name']:15s} {row['mass']:7.3f} {row['volume'] * 1e6:10.1f} "
                   f"{row['parts']:5d} {row['inside_covered']:7.1%} {row['outside_extra']:6.1%} "
                   f"{how:>10s}")
+        for row in rows:
+            for note in row["build"].get("input_notes", []):
+                print(f"{row['name']}: {note}")
     return 0
 
 

@@ -1,0 +1,111 @@
+"""Reading a user's mesh file as the solid it describes: formats, texture seams, loose fragments.
+
+Scanned household objects come as textured exports: OBJ with a material file (whose texture image
+may be missing or empty), GLB/GLTF, PLY. Their vertices are split wherever the texture's UV
+coordinates jump (a seam), so the surface looks open to a watertight test although every seam
+closes once vertices are merged by position alone. Physics needs the surface only, so
+:func:`read_mesh` keeps vertices and faces, drops texture coordinates, normals and materials, and
+merges vertices by position. :func:`single_body` then accepts one solid: loose fragments under
+:data:`FRAGMENT_SHARE` of the volume (scan debris) are dropped with a note, two or more large
+bodies are refused with the fix (one object per file).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from graspsim.errors import MeshError
+
+#: The file formats trimesh reads that graspsim accepts (suffix, lower case).
+MESH_FORMATS = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
+#: A connected part under this share of the mesh's volume is a loose fragment and is dropped.
+FRAGMENT_SHARE = 0.01
+
+
+def read_mesh(path: str | os.PathLike) -> tuple[trimesh.Trimesh, list[str]]:
+    """The surface of the mesh file ``path`` (file units), vertices merged by position.
+
+    Returns (mesh, notes): notes say what was ignored or merged, for the object's README.
+    """
+    path = Path(path).expanduser()
+    if not path.is_file():
+        raise MeshError(f"{path}: no such mesh file")
+    suffix = path.suffix.lower()
+    if suffix not in MESH_FORMATS:
+        raise MeshError(f"{path}: graspsim reads {', '.join(MESH_FORMATS)} meshes, not "
+                        f"{suffix or 'a file without a suffix'}: convert it (e.g. with Blender "
+                        "or trimesh) to one of them")
+    try:
+        loaded = trimesh.load(path, process=False, force="mesh")
+    except Exception as exc:  # trimesh raises many types for unreadable files
+        raise MeshError(f"{path}: trimesh cannot read it ({exc}); export it again as STL, OBJ "
+                        "or PLY") from exc
+    if isinstance(loaded, trimesh.Scene):  # older trimesh: force="mesh" may still give a scene
+        loaded = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(True)
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise MeshError(f"{path}: the file holds no triangle mesh (a point cloud or an empty "
+                        "scene?); export the object's surface as a mesh")
+    notes = []
+    if getattr(loaded.visual, "kind", None) == "texture":
+        notes.append("texture coordinates and materials ignored (physics needs the surface "
+                     "only; a missing or empty texture image does not matter)")
+    mesh = trimesh.Trimesh(np.asarray(loaded.vertices, dtype=float),
+                           np.asarray(loaded.faces), process=False)
+    before = len(mesh.vertices)
+    mesh.merge_vertices()
+    if len(mesh.vertices) < before:
+        notes.append(f"{before - len(mesh.vertices)} duplicate vertices merged by position "
+                     "(texture seams and per-face vertices are not holes)")
+    return mesh, notes
+
+
+def _part_volume(part: trimesh.Trimesh) -> float:
+    """A part's volume: exact when it is closed, its convex hull's otherwise (an upper bound)."""
+    if part.is_watertight:
+        return abs(float(part.volume))
+    try:
+        return float(part.convex_hull.volume)
+    except Exception:  # a flat or degenerate fragment (qhull refuses it)
+        return 0.0
+
+
+def single_body(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, list[str]]:
+    """The mesh's one solid: fragments under FRAGMENT_SHARE of the volume dropped (noted), two or
+    more larger connected parts refused."""
+    parts = mesh.split(only_watertight=False)
+    if len(parts) <= 1:
+        return mesh, []
+    volumes = np.nan_to_num(np.array([_part_volume(p) for p in parts]))
+    total = float(volumes.sum())
+    if total <= 0.0:
+        return mesh, []  # no part has volume: prepare_mesh refuses it as degenerate
+    large = volumes >= FRAGMENT_SHARE * total
+    if large.sum() > 1:
+        shares = ", ".join(f"{v / total:.0%}" for v in sorted(volumes[large], reverse=True))
+        raise MeshError(
+            f"{source}: the mesh holds {int(large.sum())} separate solids ({shares} of its "
+            "volume); graspsim builds one object per mesh: export each "
+            "solid to its own file, or join them into one solid in a mesh editor, and build again")
+    kept = parts[int(np.argmax(volumes))]
+    dropped = len(parts) - 1
+    share = 1.0 - float(volumes.max()) / total
+    return kept, [f"{dropped} loose fragment{'s' if dropped > 1 else ''} dropped "
+                  f"({share:.2%} of the volume, each under {FRAGMENT_SHARE:.0%})"]
+
+
+def scale_advice(largest: float, scale: float) -> str:
+    """What to pass for a mesh whose largest extent (after ``scale``) is over 2 m."""
+    options = []
+    for factor, unit in ((0.001, "millimetres"), (0.01, "centimetres"), (0.0254, "inches")):
+        size = largest * factor
+        if 0.005 <= size <= 1.0:
+            options.append(f"in {unit} pass --scale {factor * scale:g} (-> {1000 * size:.0f} mm)")
+    advice = "; ".join(options) if options else \
+        "no common unit gives it a graspable size"
+    return (f"largest extent is {largest:.4g} (after scale {scale:g}); graspsim works in metres "
+            f"and no graspable object is over 2 m. If the file is {advice}; otherwise pass the "
+            "factor that gives the object its real size")
