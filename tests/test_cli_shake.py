@@ -32,6 +32,9 @@ def test_shake_a_grasp_file_with_a_config_file(tmp_path, capsys):
     assert main(["shake", "--object", "soda_can", "--grasp", str(grasp), "--trials", "1",
                  "--config", str(config)]) == 0
     assert "success rate 0%" in capsys.readouterr().out
+    # the file names its object: --object is not needed
+    assert main(["shake", "--grasp", str(grasp), "--trials", "1", "--config", str(config)]) == 0
+    assert "soda_can" in capsys.readouterr().out
 
 
 def test_shake_refuses_bad_input_with_exit_2(tmp_path, capsys):
@@ -43,6 +46,8 @@ def test_shake_refuses_bad_input_with_exit_2(tmp_path, capsys):
     other.write_text(reference_grasp("remote", "beside").to_json())
     assert main(["shake", "--object", "soda_can", "--grasp", str(other)]) == 2
     assert "not --object 'soda_can'" in capsys.readouterr().err
+    assert main(["shake", "--reference", "wrap"]) == 2
+    assert "--reference wrap needs the object: pass --object NAME" in capsys.readouterr().err
     bad = tmp_path / "bad.toml"
     bad.write_text("[shake]\nshake_amplitud = 1\n")
     assert main(["shake", "--object", "soda_can", "--reference", "wrap", "--config",

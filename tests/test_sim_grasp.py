@@ -68,7 +68,7 @@ def test_malformed_json_and_missing_keys_are_refused(tmp_path):
 def test_unknown_object_and_palm_inside_the_object_are_refused():
     with pytest.raises(UnknownObjectError, match="unknown object 'soda'"):
         check_grasp(Grasp("soda", (0, 0, 0.3), (1, 0, 0, 0)))
-    with pytest.raises(GraspError, match="inside soda_can"):
+    with pytest.raises(GraspError, match=r"palm at \[0\.0, 0\.0, 0\.06\] m, inside soda_can"):
         check_grasp(Grasp("soda_can", (0.0, 0.0, 0.06), (1, 0, 0, 0)))
     assert check_grasp(reference_grasp("soda_can", "wrap")).name == "soda_can"
 

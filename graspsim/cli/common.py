@@ -8,8 +8,10 @@ from graspsim.sim.grasp import Grasp, GraspError, load_grasp, reference_grasp
 
 
 def add_grasp_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--object NAME (--grasp FILE.json | --reference NAME)``."""
-    parser.add_argument("--object", required=True, help="object name (graspsim objects list)")
+    """``[--object NAME] (--grasp FILE.json | --reference NAME)``: a grasp file names its object,
+    so ``--object`` is needed only with ``--reference`` (given with a file, it must match)."""
+    parser.add_argument("--object", help="object name (graspsim objects list); needed with "
+                        "--reference, optional with --grasp (the file names its object)")
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--grasp", metavar="FILE.json", help="a grasp as JSON (see README)")
     source.add_argument("--reference", metavar="NAME",
@@ -17,11 +19,14 @@ def add_grasp_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def grasp_from_args(args: argparse.Namespace) -> Grasp:
-    """The grasp the arguments name; a grasp file's object must match ``--object``."""
+    """The grasp the arguments name; a grasp file's object must match ``--object`` if given."""
     if args.reference:
+        if not args.object:
+            raise GraspError(f"--reference {args.reference} needs the object: pass --object NAME "
+                             "(graspsim objects list)")
         return reference_grasp(args.object, args.reference)
     grasp = load_grasp(args.grasp)
-    if grasp.object != args.object:
+    if args.object and grasp.object != args.object:
         raise GraspError(f"{args.grasp} grasps {grasp.object!r}, not --object {args.object!r}: "
                          "pass the grasp's own object")
     return grasp

@@ -183,8 +183,9 @@ def check_grasp(grasp: Grasp):
     # ray test would graze vertices
     depth = trimesh.proximity.signed_distance(model.mesh, np.asarray(grasp.position)[None])[0]
     if depth > 0:
+        where = [round(float(v), 4) for v in grasp.position]
         raise GraspError(
-            f"grasp {grasp.name or ''} puts the palm at {list(np.round(grasp.position, 4))} m, "
+            f"grasp {grasp.name or ''} puts the palm at {where} m, "
             f"inside {grasp.object}: move it outside the object along -z of the palm (the "
             "approach direction points into the object)")
     return model
