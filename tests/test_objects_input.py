@@ -173,3 +173,62 @@ def test_set_arguments_go_together(tmp_path, capsys):
     assert main(["objects", "build", "--set", str(tmp_path), "--masses", "m.csv",
                  "--mass", "0.1"]) == 2
     assert "CSV columns" in capsys.readouterr().err
+
+
+def test_a_mesh_in_many_small_pieces_is_refused():
+    cubes = [trimesh.creation.box((0.01, 0.01, 0.01)).apply_translation((0.02 * i, 0, 0))
+             for i in range(150)]
+    with pytest.raises(MeshError, match="in 150 pieces and the largest holds only 1%"):
+        single_body(trimesh.util.concatenate(cubes), "debris")
+    body = trimesh.creation.box(BOX)
+    crumbs = [trimesh.creation.box((0.01, 0.01, 0.01)).apply_translation((0.1 + 0.015 * i, 0, 0))
+              for i in range(30)]  # each 0.3% of the volume, 11% together
+    with pytest.raises(MeshError, match="in 31 pieces"):
+        single_body(trimesh.util.concatenate([body, *crumbs]), "scan")
+
+
+def test_a_hollow_object_keeps_its_inner_shell():
+    outer = trimesh.creation.box((0.08, 0.08, 0.08))
+    cavity = trimesh.creation.box((0.06, 0.06, 0.06))
+    cavity.invert()  # the cavity's wall faces inward: a closed hollow solid
+    hollow = trimesh.util.concatenate([outer, cavity])
+    kept, notes = single_body(hollow, "hollow")
+    assert len(kept.faces) == len(hollow.faces)
+    assert kept.volume == pytest.approx(0.08 ** 3 - 0.06 ** 3, rel=1e-9)
+    assert notes == ["1 inner shell kept (the walls of a cavity inside the object)"]
+
+
+def test_scale_advice_without_a_fitting_unit(tmp_path, user_objects):
+    src = tmp_path / "huge.stl"
+    trimesh.creation.box((5000.0, 10.0, 10.0)).export(src)
+    with pytest.raises(MeshError, match=r"No common unit \(mm, cm, inch\) gives it a graspable "
+                                        r"size: pass the factor"):
+        objects.build_user_mesh(src, mass=0.2)
+    src = tmp_path / "long_mm.stl"
+    trimesh.creation.box((1500.0, 10.0, 10.0)).export(src)  # 1.5 m in millimetres still builds
+    with pytest.raises(MeshError, match=r"millimetres pass --scale 0.001 \(-> 1500 mm\)"):
+        objects.build_user_mesh(src, mass=0.2)
+
+
+def test_set_csv_from_a_spreadsheet(tmp_path, user_objects, capsys):
+    """Excel's UTF-8 CSV (a byte-order mark), blank lines, an upper-case suffix."""
+    folder = tmp_path / "scans"
+    folder.mkdir()
+    trimesh.creation.box(BOX).export(folder / "jar.STL")
+    masses = tmp_path / "masses.csv"
+    masses.write_bytes("\ufeffname,mass\n\njar,0.3\n\n,\nJar Lid,0.1\n".encode())
+    with pytest.raises(MeshError, match=r"line 6: object name 'Jar Lid' .* \(for example "
+                                        r"'jar_lid'\)"):
+        read_set(folder, masses)
+    masses.write_bytes("\ufeffname,mass\n\njar,0.3\n".encode())
+    (entry,) = read_set(folder, masses)
+    assert entry.name == "jar" and entry.path.name == "jar.STL"
+    masses.write_text("name,mass\n", encoding="utf-16")
+    with pytest.raises(MeshError, match="not UTF-8 text"):
+        read_set(folder, masses)
+    masses.write_text("name,mass,file\njar,0.3,../outside.stl\n")
+    with pytest.raises(MeshError, match="outside"):
+        read_set(folder, masses)
+    assert main(["objects", "build", "--set", str(folder), "--masses", str(masses),
+                 "--material", "metal"]) == 2
+    assert "--material" in capsys.readouterr().err

@@ -24,6 +24,10 @@ from graspsim.errors import MeshError
 MESH_FORMATS = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 #: A connected part under this share of the mesh's volume is a loose fragment and is dropped.
 FRAGMENT_SHARE = 0.01
+#: ... unless the fragments together hold more than this share: then the mesh is refused.
+MAX_DROPPED_SHARE = 0.05
+#: Largest extent, metres, that the scale advice offers (the build's limit).
+ADVICE_MAX_M = 2.0
 
 
 def read_mesh(path: str | os.PathLike) -> tuple[trimesh.Trimesh, list[str]]:
@@ -50,7 +54,8 @@ def read_mesh(path: str | os.PathLike) -> tuple[trimesh.Trimesh, list[str]]:
         raise MeshError(f"{path}: the file holds no triangle mesh (a point cloud or an empty "
                         "scene?); export the object's surface as a mesh")
     notes = []
-    if getattr(loaded.visual, "kind", None) == "texture":
+    textured = getattr(loaded.visual, "kind", None) == "texture"
+    if textured:
         notes.append("texture coordinates and materials ignored (physics needs the surface "
                      "only; a missing or empty texture image does not matter)")
     mesh = trimesh.Trimesh(np.asarray(loaded.vertices, dtype=float),
@@ -58,43 +63,74 @@ def read_mesh(path: str | os.PathLike) -> tuple[trimesh.Trimesh, list[str]]:
     before = len(mesh.vertices)
     mesh.merge_vertices()
     if len(mesh.vertices) < before:
-        notes.append(f"{before - len(mesh.vertices)} duplicate vertices merged by position "
-                     "(texture seams and per-face vertices are not holes)")
+        notes.append(f"{before - len(mesh.vertices)} duplicate vertices merged by position"
+                     + (" (texture seams are not holes)" if textured else ""))
     return mesh, notes
 
 
 def _part_volume(part: trimesh.Trimesh) -> float:
-    """A part's volume: exact when it is closed, its convex hull's otherwise (an upper bound)."""
-    if part.is_watertight:
-        return abs(float(part.volume))
+    """A part's volume: exact when it is closed or trimesh can close it, else its convex hull's
+    (an upper bound, for an open scrap that cannot be closed)."""
+    closed = part
+    if not part.is_watertight:
+        closed = part.copy()
+        trimesh.repair.fill_holes(closed)
+    if closed.is_watertight:
+        return abs(float(closed.volume))
     try:
         return float(part.convex_hull.volume)
     except Exception:  # a flat or degenerate fragment (qhull refuses it)
         return 0.0
 
 
+def _inside(part: trimesh.Trimesh, outer: trimesh.Trimesh) -> bool:
+    """Whether ``part`` lies inside the closed ``outer`` (an inner shell: a cavity's wall)."""
+    if not outer.is_watertight:
+        return False
+    return bool(outer.contains(part.vertices[:1])[0])
+
+
 def single_body(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, list[str]]:
-    """The mesh's one solid: fragments under FRAGMENT_SHARE of the volume dropped (noted), two or
-    more larger connected parts refused."""
+    """The mesh's one solid.
+
+    Connected parts inside the largest one are its inner shells (a hollow object's cavity) and
+    stay. Of the others, fragments under FRAGMENT_SHARE of the volume each are dropped with a
+    note, unless together they hold more than MAX_DROPPED_SHARE of it (a mesh in many pieces is
+    refused); two or more larger parts are refused as separate solids.
+    """
     parts = mesh.split(only_watertight=False)
     if len(parts) <= 1:
         return mesh, []
     volumes = np.nan_to_num(np.array([_part_volume(p) for p in parts]))
-    total = float(volumes.sum())
-    if total <= 0.0:
+    if float(volumes.sum()) <= 0.0:
         return mesh, []  # no part has volume: prepare_mesh refuses it as degenerate
-    large = volumes >= FRAGMENT_SHARE * total
-    if large.sum() > 1:
-        shares = ", ".join(f"{v / total:.0%}" for v in sorted(volumes[large], reverse=True))
+    main = int(np.argmax(volumes))
+    inner = [k for k in range(len(parts)) if k != main and _inside(parts[k], parts[main])]
+    outer = [k for k in range(len(parts)) if k != main and k not in inner]
+    total = float(volumes[main] + volumes[outer].sum())
+    large = [k for k in outer if volumes[k] >= FRAGMENT_SHARE * total]
+    notes = []
+    if inner:
+        notes.append(f"{len(inner)} inner shell{'s' if len(inner) > 1 else ''} kept (the walls "
+                     "of a cavity inside the object)")
+    if large:
+        shares = ", ".join(f"{volumes[k] / total:.0%}"
+                           for k in sorted([main, *large], key=lambda k: -volumes[k]))
         raise MeshError(
-            f"{source}: the mesh holds {int(large.sum())} separate solids ({shares} of its "
-            "volume); graspsim builds one object per mesh: export each "
-            "solid to its own file, or join them into one solid in a mesh editor, and build again")
-    kept = parts[int(np.argmax(volumes))]
-    dropped = len(parts) - 1
-    share = 1.0 - float(volumes.max()) / total
-    return kept, [f"{dropped} loose fragment{'s' if dropped > 1 else ''} dropped "
-                  f"({share:.2%} of the volume, each under {FRAGMENT_SHARE:.0%})"]
+            f"{source}: the mesh holds {len(large) + 1} separate solids ({shares} of its "
+            "volume); graspsim builds one object per mesh: export each solid to its own file, "
+            "or join them into one solid in a mesh editor, and build again")
+    dropped = float(volumes[outer].sum()) / total if outer else 0.0
+    if dropped > MAX_DROPPED_SHARE:
+        raise MeshError(
+            f"{source}: the mesh is in {len(outer) + 1} pieces and the largest holds only "
+            f"{1 - dropped:.0%} of the volume; graspsim needs one solid: join the pieces in a "
+            "mesh editor (or remesh the scan) and build again")
+    kept = trimesh.util.concatenate([parts[k] for k in [main, *inner]]) if inner else parts[main]
+    if outer:
+        notes.append(f"{len(outer)} loose fragment{'s' if len(outer) > 1 else ''} dropped "
+                     f"({dropped:.2%} of the volume, each under {FRAGMENT_SHARE:.0%})")
+    return kept, notes
 
 
 def scale_advice(largest: float, scale: float) -> str:
@@ -102,10 +138,12 @@ def scale_advice(largest: float, scale: float) -> str:
     options = []
     for factor, unit in ((0.001, "millimetres"), (0.01, "centimetres"), (0.0254, "inches")):
         size = largest * factor
-        if 0.005 <= size <= 1.0:
+        if 0.005 <= size <= ADVICE_MAX_M:
             options.append(f"in {unit} pass --scale {factor * scale:g} (-> {1000 * size:.0f} mm)")
-    advice = "; ".join(options) if options else \
-        "no common unit gives it a graspable size"
-    return (f"largest extent is {largest:.4g} (after scale {scale:g}); graspsim works in metres "
-            f"and no graspable object is over 2 m. If the file is {advice}; otherwise pass the "
-            "factor that gives the object its real size")
+    head = (f"largest extent is {largest:.4g} (after scale {scale:g}); graspsim works in metres "
+            "and no graspable object is over 2 m. ")
+    if not options:
+        return head + ("No common unit (mm, cm, inch) gives it a graspable size: pass the "
+                       "factor that gives the object its real size")
+    return head + ("If the file is " + "; ".join(options) + "; otherwise pass the factor that "
+                   "gives the object its real size")

@@ -47,8 +47,8 @@ def _number(text: str, what: str, where: str) -> float:
 
 
 def _find_mesh(folder: Path, name: str, where: str) -> Path:
-    candidates = [folder / f"{name}{ext}" for ext in MESH_FORMATS]
-    found = [p for p in candidates if p.is_file()]
+    found = sorted(p for p in folder.iterdir()
+                   if p.is_file() and p.stem == name and p.suffix.lower() in MESH_FORMATS)
     sub = folder / name
     if sub.is_dir():
         found += sorted(p for p in sub.iterdir() if p.suffix.lower() in MESH_FORMATS)
@@ -71,27 +71,40 @@ def read_set(folder: str | os.PathLike, masses: str | os.PathLike) -> list[SetEn
     if not masses.is_file():
         raise MeshError(f"--masses {masses}: no such file (a CSV with the columns name, mass "
                         "and optionally scale, material, file)")
-    with open(masses, newline="") as handle:
-        reader = csv.DictReader(handle)
-        header = [c.strip() for c in (reader.fieldnames or [])]
-        missing = [c for c in ("name", "mass") if c not in header]
-        unknown = [c for c in header if c not in COLUMNS]
-        if missing or unknown:
-            raise MeshError(
-                f"{masses}: the header must name the columns name and mass (and may name scale, "
-                f"material, file); " + "; ".join(
-                    ([f"missing {', '.join(missing)}"] if missing else [])
-                    + ([f"unknown {', '.join(unknown)}"] if unknown else [])))
-        rows = [{k.strip(): (v or "").strip() for k, v in row.items() if k} for row in reader]
+    try:
+        with open(masses, newline="", encoding="utf-8-sig") as handle:
+            reader = csv.DictReader(handle)
+            header = [c.strip() for c in (reader.fieldnames or [])]
+            missing = [c for c in ("name", "mass") if c not in header]
+            unknown = [c for c in header if c not in COLUMNS]
+            twice = sorted({c for c in header if header.count(c) > 1})
+            if missing or unknown or twice:
+                raise MeshError(
+                    f"{masses}: the header must name the columns name and mass (and may name "
+                    "scale, material, file), each once; " + "; ".join(
+                        ([f"missing {', '.join(missing)}"] if missing else [])
+                        + ([f"unknown {', '.join(unknown)}"] if unknown else [])
+                        + ([f"repeated {', '.join(twice)}"] if twice else [])))
+            rows = []
+            for row in reader:
+                values = {k.strip(): (v or "").strip() for k, v in row.items()
+                          if isinstance(k, str)}
+                if any(values.values()):  # blank lines and rows of commas are skipped
+                    rows.append((reader.line_num, values))
+    except UnicodeDecodeError:
+        raise MeshError(f"{masses}: not UTF-8 text; save it as 'CSV UTF-8'") from None
     if not rows:
         raise MeshError(f"{masses}: no objects listed (one row per object after the header)")
     entries, seen = [], set()
-    for line, row in enumerate(rows, 2):
+    for line, row in rows:
         where = f"{masses} line {line}"
         name = row.get("name", "")
         if not re.fullmatch(r"[a-z][a-z0-9_]*", name):
+            hint = re.sub(r"[^a-z0-9_]+", "_", name.lower()).strip("_")
             raise MeshError(f"{where}: object name {name!r} must be lower-case letters, digits "
-                            "and _, starting with a letter")
+                            "and _, starting with a letter"
+                            + (f" (for example {hint!r})" if re.fullmatch(r"[a-z][a-z0-9_]*",
+                                                                         hint) else ""))
         if name in CATALOG:
             raise MeshError(f"{where}: {name!r} is a built-in object's name: choose another")
         if name in seen:
@@ -104,7 +117,10 @@ def read_set(folder: str | os.PathLike, masses: str | os.PathLike) -> list[SetEn
             raise MeshError(f"{where}: unknown material {material!r}: choose one of "
                             f"{', '.join(PAD_FRICTION)}")
         if row.get("file"):
-            path = folder / row["file"]
+            path = (folder / row["file"]).resolve()
+            if not path.is_relative_to(folder.resolve()):
+                raise MeshError(f"{where}: file {row['file']!r} is outside {folder}: keep the "
+                                "set's meshes in its folder")
             if not path.is_file():
                 raise MeshError(f"{where}: {path}: no such mesh file")
         else:
@@ -117,7 +133,9 @@ def build_set(folder: str | os.PathLike, masses: str | os.PathLike, root: Path |
               force: bool = False) -> list[tuple]:
     """Build every object of the set; (model, report) each. Every row and every mesh is checked
     first (:func:`read_set`, then each mesh read, made one body and validated as the build
-    will), so a bad row or a bad mesh anywhere builds nothing."""
+    will), so a bad row or a bad mesh anywhere builds nothing. A failure inside a build itself
+    (CoACD, a full disk, Ctrl-C) leaves the objects built before it, each whole; rerunning the
+    same command reuses them from the cache."""
     from graspsim.assets.mesh_input import read_mesh, single_body
     from graspsim.assets.objects import build_user_mesh, prepare_mesh
 

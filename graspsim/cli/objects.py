@@ -70,9 +70,10 @@ def cmd_build(args: argparse.Namespace) -> int:
         print("graspsim: error: --set FOLDER and --masses FILE.csv go together", file=sys.stderr)
         return 2
     if args.set is not None and (args.targets or args.mass is not None or args.name
-                                 or args.scale != 1.0):
+                                 or args.scale != 1.0 or args.material != "plastic"):
         print("graspsim: error: --set builds the objects its CSV lists: give no names, files, "
-              "--mass, --name or --scale with it (they are CSV columns)", file=sys.stderr)
+              "--mass, --name, --scale or --material with it (they are CSV columns)",
+              file=sys.stderr)
         return 2
     targets = args.targets or objects.builtin_names()
     paths = [t for t in targets if _is_mesh_path(t)]
