@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "graspsim.cli.export",
     "graspsim.cli.verify",
     "graspsim.cli.evaluate",
+    "graspsim.cli.trust",
     "graspsim.cli.render",
     "graspsim.cli.reproduce",
 )

@@ -36,6 +36,10 @@ from graspsim.learn.filtering import (
     accepted_leaves,
     leaf_precision,
 )
+from graspsim.learn.guarantee import (
+    GuaranteedPrecisionFilter,
+    precision_lower_bound,
+)
 from graspsim.learn.kdtree import (
     KDTreePartition,
 )
@@ -75,6 +79,8 @@ __all__ = [
     "LocalLogisticRegression",
     "OutputDirError",
     "PrecisionFilter",
+    "GuaranteedPrecisionFilter",
+    "precision_lower_bound",
     "ThesisTable",
     "accepted_leaves",
     "check_grasps",

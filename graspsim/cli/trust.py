@@ -1,0 +1,119 @@
+"""``graspsim trust``: the thesis' precision filter beside a guaranteed one, over random splits."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from graspsim.cli.evaluate import _column_list
+from graspsim.errors import ConfigError
+from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
+
+
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
+    return value
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "trust",
+        help="promised vs delivered precision: the thesis' filter beside a guaranteed one",
+        description=(
+            "Over seeded train / calibration / test thirds, train each classifier on a surrogate "
+            "label (success when the column is below --threshold, or above it with "
+            "--higher-is-success), then accept test points as predicted successes with no "
+            "filter, with the thesis' kd-tree leaf filter at cutoff = --target, and with the "
+            "guaranteed filter (precision >= target with probability >= 1 - delta: pooled "
+            "leaves, Learn-then-Test fixed-sequence Clopper-Pearson bounds). Reports coverage, "
+            "realized precision and the violation rate of each."
+        ),
+    )
+    parser.add_argument("dataset", metavar="DATASET", type=Path,
+                        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV")
+    parser.add_argument("--features", type=_column_list, default=None,
+                        help="comma-separated feature columns (default: the eleven metrics, "
+                        "less a metric used as the surrogate)")
+    parser.add_argument("--surrogate", type=_column_list, default=(SURROGATE_COLUMN,),
+                        help=f"surrogate column(s), comma-separated (default {SURROGATE_COLUMN})")
+    parser.add_argument("--truth", default=TRUTH_COLUMN,
+                        help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
+    parser.add_argument("--threshold", type=float, default=30.0,
+                        help="surrogate success: the column below this (default 30, the "
+                        "thesis' table setting)")
+    parser.add_argument("--higher-is-success", action="store_true",
+                        help="surrogate success is the column above --threshold (epsilon, "
+                        "volume)")
+    parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
+    parser.add_argument("--delta", type=_fraction, default=0.1,
+                        help="allowed probability that the certified precision is below target")
+    parser.add_argument("--splits", type=int, default=100, help="random splits (default 100)")
+    parser.add_argument("--bin-size", type=int, default=30, help="kd-tree leaf size (default 30)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="folder for trust.json and trust.md")
+    parser.add_argument("--json", action="store_true", help="print {\"results\": [...]} only")
+    parser.set_defaults(func=run)
+
+
+def _table(records: list[dict]) -> str:
+    head = ("| surrogate | classifier | method | coverage | precision | violation rate "
+            "(± s.e.) | test precision s.e. | empty splits |\n|:---|:---|:---|---:|---:|---:|---:|"
+            "---:|")
+    lines = [head]
+    for r in records:
+        def f(x, d=3):
+            return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{d}f}"
+        lines.append(f"| {r['surrogate']} | {r['classifier']} | {r['method']} | "
+                     f"{f(r['coverage'])} | {f(r['precision'])} | {f(r['violation_rate'], 2)} ± "
+                     f"{f(r['violation_rate_se'], 2)} | {f(r['test_precision_se'])} | "
+                     f"{r['empty_splits']} / {r['n_splits']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _clean(record: dict) -> dict:
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in record.items()}
+
+
+def run(args: argparse.Namespace) -> int:
+    from graspsim.learn.dataset import read_grasps
+    from graspsim.learn.trust import trust_records
+
+    if args.splits < 1 or args.bin_size < 2:
+        raise ConfigError("--splits must be >= 1 and --bin-size >= 2")
+    def features_for(column):
+        # a metric used as the surrogate (epsilon, wrench volume) leaves the default features
+        if args.features is not None:
+            return args.features
+        return tuple(name for name in METRIC_NAMES if name != column)
+
+    tables = {column: read_grasps(args.dataset, features=features_for(column),
+                                  surrogate=column, truth=args.truth)
+              for column in args.surrogate}  # every column checked before any work
+    records = []
+    for column, grasps in tables.items():
+        records += trust_records(grasps, surrogate=column, threshold=args.threshold,
+                                 higher_is_success=args.higher_is_success, target=args.target,
+                                 delta=args.delta, n_splits=args.splits, seed=args.seed,
+                                 bin_size=args.bin_size)
+    records = [_clean(r) for r in records]
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        for name, text in (("trust.json", json.dumps({"results": records}, indent=1)),
+                           ("trust.md", _table(records))):
+            with tempfile.NamedTemporaryFile("w", dir=args.out, delete=False) as handle:
+                handle.write(text)
+            os.replace(handle.name, args.out / name)
+    if args.json:
+        print(json.dumps({"results": records}))
+    else:
+        print(_table(records), end="")
+    return 0

@@ -1,0 +1,210 @@
+"""A precision filter with a guarantee: the accepted region's precision is at least ``target``
+with probability at least ``1 - delta`` over the calibration data.
+
+The thesis accepts a kd-tree leaf when the point estimate of its calibration precision reaches
+the cutoff. With leaves of under 30 training points a leaf holds a handful of calibration
+positives, so that estimate is noisy and the promise is not kept. Per-leaf confidence bounds do
+not help: with five positives, even 5 of 5 correct gives a one-sided 90% Clopper-Pearson lower
+bound of 0.63. So the guarantee is made for a *pooled* set of leaves, with Learn-then-Test's
+fixed-sequence testing (Angelopoulos et al. 2021):
+
+1. The calibration rows are split (seeded) into an *ordering* part and a *testing* part
+   (``order_fraction``).
+2. On the ordering part the leaves are ranked by their smoothed precision ``(TP + 1) / (TP + FP
+   + 2)`` (ties: more positive predictions first). Prefixes of that ranking are nested candidate
+   regions ``S_1 ⊂ S_2 ⊂ ...``, fixed before the testing part's labels are looked at.
+3. On the testing part, each region's pooled precision ``TP / (TP + FP)`` over the points it
+   predicts positive gets a one-sided Clopper-Pearson lower bound at level ``delta``
+   (:func:`precision_lower_bound`). Regions are tested in order, the first ones skipped while
+   they hold fewer positive predictions than any bound could certify (``min_predictions``, a
+   count that uses no label); the filter accepts the last region whose bound reaches ``target``
+   before the first that does not. Testing nested hypotheses in a fixed order, each at level
+   ``delta``, and stopping at the first failure keeps the family-wise error at ``delta``: the
+   accepted region's true precision is below ``target`` with probability at most ``delta``.
+
+The guarantee is about the region's precision on the population the calibration rows are drawn
+from. A test third's realized precision is itself a sample: a region whose true precision is just
+above ``target`` falls below it on about half of the test sets, which is why the method certifies
+with a margin (the lower bound) and why the violation rates it is judged by carry their own
+sampling error.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+from scipy.stats import beta
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
+
+from graspsim.learn.filtering import _check_fraction
+
+#: How the candidate regions are ordered: by the classifier's confidence (no label, every
+#: calibration row tests) or by the precision on a held-out ordering part of the calibration rows.
+ORDERS = ("confidence", "calibration")
+
+
+def precision_lower_bound(true_positive, n_predicted, delta: float) -> np.ndarray:
+    """One-sided Clopper-Pearson lower bound at level ``delta`` of a precision TP / n.
+
+    ``true_positive``, ``n_predicted``: int arrays (or scalars). 0 where TP = 0 or n = 0.
+    """
+    tp = np.asarray(true_positive, dtype=np.float64)
+    n = np.asarray(n_predicted, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        bound = beta.ppf(delta, np.maximum(tp, 1.0), np.maximum(n - tp + 1.0, 1.0))
+    return np.where((tp > 0) & (n > 0), bound, 0.0)
+
+
+def min_predictions(target: float, delta: float) -> int:
+    """Fewest positive predictions whose bound can reach ``target`` (all of them correct):
+    the smallest n with ``target ** n <= delta``."""
+    return max(1, math.ceil(math.log(delta) / math.log(target))) if target > 0 else 1
+
+
+class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
+    """A fitted classifier that predicts only in a region certified to have precision >= target.
+
+    ``fit`` takes the calibration set with *ground-truth* labels; the wrapped classifier and the
+    partition must already be fitted (on the training third, with the surrogate label).
+    ``predict`` keeps scikit-learn's contract; :meth:`predict_selective` adds the accept mask.
+
+    Parameters
+    ----------
+    classifier : fitted binary classifier with ``predict_proba``
+    partition : fitted :class:`~graspsim.learn.kdtree.KDTreePartition` (anything with ``apply``)
+    target : float in (0, 1)
+        Precision to certify.
+    delta : float in (0, 1)
+        Allowed probability that the certified region's precision is below ``target``.
+    prediction_cutoff : float in [0, 1]
+        Probability of success at or above which a point is predicted positive.
+    order_fraction : float in (0, 1)
+        Share of the calibration rows that orders the leaves; the rest tests.
+    random_state : int
+        Seed of the ordering / testing split of the calibration rows.
+
+    Attributes
+    ----------
+    classes_ : (2,) array
+    leaf_order_ : (n_leaves,) int
+        Leaves from the most to the least promising (ordering part).
+    leaf_accepted_ : (n_leaves,) bool
+        Leaves of the certified region (all False when nothing is certified).
+    certified_bound_ : float
+        The accepted region's lower bound on the testing part (0.0 when nothing is certified).
+    n_tested_ : int
+        Candidate regions tested.
+    """
+
+    def __init__(self, classifier, partition, target: float = 0.9, delta: float = 0.1,
+                 prediction_cutoff: float = 0.5, order: str = "confidence",
+                 order_fraction: float = 0.5, start_share: float = 0.0,
+                 random_state: int = 0):
+        self.classifier = classifier
+        self.partition = partition
+        self.target = target
+        self.delta = delta
+        self.prediction_cutoff = prediction_cutoff
+        self.order = order
+        self.order_fraction = order_fraction
+        self.start_share = start_share
+        self.random_state = random_state
+
+    def _check_params(self) -> None:
+        for name in ("target", "delta", "order_fraction"):
+            value = getattr(self, name)
+            if (not isinstance(value, numbers.Real) or isinstance(value, bool)
+                    or not 0.0 < float(value) < 1.0):
+                raise ValueError(f"{name} must be a number strictly between 0 and 1, "
+                                 f"got {value!r}")
+        _check_fraction("prediction_cutoff", self.prediction_cutoff)
+        if self.order not in ORDERS:
+            raise ValueError(f"order must be one of {ORDERS}, got {self.order!r}")
+
+    def fit(self, X, y) -> GuaranteedPrecisionFilter:
+        """Certify on ``X : (n, d) float`` with ground truth ``y : (n,)`` in ``classes_``."""
+        self._check_params()
+        check_is_fitted(self.classifier)
+        check_is_fitted(self.partition)
+        classes = np.asarray(self.classifier.classes_)
+        if len(classes) != 2:
+            raise ValueError(f"the classifier must be binary, it has classes {classes.tolist()}")
+        X = np.asarray(X, dtype=np.float64)
+        y = np.asarray(y)
+        if y.ndim != 1 or len(y) != len(X):
+            raise ValueError(f"y must be 1-D with one label per row of X, got shape {y.shape}")
+        self.classes_ = classes
+        truth = y == classes[1]
+        probability = self.classifier.predict_proba(X)[:, 1]
+        predicted = probability >= self.prediction_cutoff
+        leaves = self.partition.apply(X)
+        n_leaves = self.partition.n_leaves_
+
+        def counts(rows):
+            tp = np.bincount(leaves[rows & predicted & truth], minlength=n_leaves)
+            n = np.bincount(leaves[rows & predicted], minlength=n_leaves)
+            return tp, n
+
+        if self.order == "confidence":
+            # no label: the classifier's mean probability of success over the leaf's predicted
+            # successes; every calibration row is left for the test
+            test_rows = np.ones(len(X), dtype=bool)
+            n_pred = np.bincount(leaves[predicted], minlength=n_leaves)
+            total = np.bincount(leaves[predicted], weights=probability[predicted],
+                                minlength=n_leaves)
+            score = np.where(n_pred > 0, total / np.maximum(n_pred, 1), -np.inf)
+            self.leaf_order_ = np.lexsort((-n_pred, -score))
+        else:
+            rng = np.random.default_rng(self.random_state)
+            order_rows = np.zeros(len(X), dtype=bool)
+            order_rows[rng.permutation(len(X))[: int(round(self.order_fraction * len(X)))]] = True
+            test_rows = ~order_rows
+            tp_order, n_order = counts(order_rows)
+            smoothed = (tp_order + 1.0) / (n_order + 2.0)
+            self.leaf_order_ = np.lexsort((-n_order, -smoothed))
+        tp_test, n_test = counts(test_rows)
+        cum_tp = np.cumsum(tp_test[self.leaf_order_])
+        cum_n = np.cumsum(n_test[self.leaf_order_])
+        bounds = precision_lower_bound(cum_tp, cum_n, self.delta)
+        # the first region tested holds at least start_share of the predicted successes (and
+        # enough for any bound to reach the target): a count that reads no label
+        first = max(min_predictions(self.target, self.delta),
+                    self.start_share * (cum_n[-1] if len(cum_n) else 0))
+        accepted_prefix, bound, tested = 0, 0.0, 0
+        for k in range(n_leaves):
+            if cum_n[k] < first or (k + 1 < n_leaves and cum_n[k + 1] == cum_n[k]):
+                continue  # too few predictions to certify, or the next region predicts the same
+            tested += 1
+            if bounds[k] < self.target:
+                break
+            accepted_prefix, bound = k + 1, float(bounds[k])
+        self.leaf_accepted_ = np.zeros(n_leaves, dtype=bool)
+        self.leaf_accepted_[self.leaf_order_[:accepted_prefix]] = True
+        self.certified_bound_ = bound
+        self.n_tested_ = tested
+        return self
+
+    def _positive(self, X) -> np.ndarray:
+        return self.classifier.predict_proba(X)[:, 1] >= self.prediction_cutoff
+
+    def predict_proba(self, X) -> np.ndarray:
+        """The wrapped classifier's probabilities, ``(n, 2)``, for every point."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.classifier.predict_proba(X)
+
+    def predict(self, X) -> np.ndarray:
+        """Label of every point of ``X : (n, d)`` at the prediction cutoff -> ``(n,)``."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.classes_[self._positive(np.asarray(X, dtype=np.float64)).astype(np.intp)]
+
+    def accept(self, X) -> np.ndarray:
+        """Whether the filter predicts each point: ``X : (n, d)`` -> ``(n,) bool``."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.leaf_accepted_[self.partition.apply(np.asarray(X, dtype=np.float64))]
+
+    def predict_selective(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Labels and accept mask: ``X : (n, d)`` -> ``((n,) labels, (n,) bool)``."""
+        return self.predict(X), self.accept(X)

@@ -1,0 +1,115 @@
+"""Promised against delivered precision: the thesis' filter beside the guaranteed one.
+
+Over seeded train / calibration / test thirds (the experiment's :func:`split_thirds`), for each
+classifier trained on a surrogate label: ``none`` (every predicted success), ``thesis`` (the
+thesis' point-estimate leaf filter at cutoff = target, :class:`PrecisionFilter`, leaves without a
+calibration precision kept as the thesis' rule keeps them) and ``guaranteed``
+(:class:`GuaranteedPrecisionFilter` at ``target`` and ``delta``). Each is scored on the test third
+by the points it accepts as predicted successes. Per (method, classifier) record:
+
+- ``coverage``: mean share of the test points accepted as predicted successes;
+- ``precision``: mean realized test precision over the splits where it is defined;
+- ``violation_rate``: share of those splits whose realized precision is below ``target``, with
+  ``violation_rate_se`` (its binomial error over the splits) and ``test_precision_se`` (the mean
+  binomial error of a split's realized precision, the noise of a test third itself);
+- ``empty_splits``: splits where nothing was accepted (precision undefined).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from graspsim.learn.config import ExperimentConfig
+from graspsim.learn.dataset import LabelledGrasps
+from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
+from graspsim.learn.guarantee import GuaranteedPrecisionFilter
+
+METHODS = ("none", "thesis", "guaranteed")
+
+
+def oriented(grasps: LabelledGrasps, higher_is_success: bool) -> LabelledGrasps:
+    """The table with its surrogate turned so that "below the threshold" means success."""
+    if not higher_is_success:
+        return grasps
+    return dataclasses.replace(grasps, energy=-np.asarray(grasps.energy, dtype=np.float64))
+
+
+def _score(labels, accept, truth, positive) -> tuple[int, int]:
+    chosen = accept & (labels == positive)
+    return int(chosen.sum()), int((chosen & truth).sum())
+
+
+def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
+                  higher_is_success: bool = False, target: float = 0.9, delta: float = 0.1,
+                  n_splits: int = 100, seed: int = 0, bin_size: int = 30,
+                  classifiers: tuple[str, ...] = ("global_gp", "global_lr", "local_lr"),
+                  success_threshold: float = 0.8) -> list[dict]:
+    """The records of one surrogate column (see the module docstring)."""
+    table = oriented(grasps, higher_is_success)
+    cut = -threshold if higher_is_success else threshold
+    config = ExperimentConfig(n_splits=n_splits, seed=seed, bin_sizes=(bin_size,),
+                              energy_thresholds=(cut,), precision_cutoffs=(target,),
+                              classifiers=classifiers, success_threshold=success_threshold,
+                              undefined_precision="accept", n_jobs=1)
+    per = {(m, c): [] for m in METHODS for c in classifiers}
+    skipped = 0
+    for split in range(n_splits):
+        rows = split_thirds(table.n_rows, split, seed)
+        y_train = surrogate_labels(table.energy[rows["train"]], cut)
+        if y_train.min() == y_train.max():
+            skipped += 1  # one surrogate class in the training third: nothing to learn
+            continue
+        for name in classifiers:
+            with threadpool_limits(limits=1):
+                fitted = fit_split(table, name, bin_size=bin_size, energy_threshold=cut,
+                                   split=split, config=config)
+            X_cal, truth_cal = fitted.part("calibration")
+            X_test, truth_test = fitted.part("test")
+            filters = {
+                "thesis": fitted.precision_filter(target),
+                "guaranteed": GuaranteedPrecisionFilter(
+                    fitted.classifier, fitted.partition, target=target, delta=delta,
+                    prediction_cutoff=config.prediction_cutoff, random_state=split,
+                ).fit(X_cal, truth_cal.astype(np.int64)),
+            }
+            labels = fitted.classifier.predict(X_test)
+            positive = fitted.classifier.classes_[1]
+            per[("none", name)].append(
+                (_score(labels, np.ones(len(X_test), bool), truth_test, positive), len(X_test)))
+            for method, flt in filters.items():
+                _, accept = flt.predict_selective(X_test)
+                per[(method, name)].append(
+                    (_score(labels, accept, truth_test, positive), len(X_test)))
+    records = []
+    for (method, name), runs in per.items():
+        records.append(_summary(runs, method=method, classifier=name, surrogate=surrogate,
+                                threshold=threshold, higher_is_success=higher_is_success,
+                                target=target, delta=delta, skipped=skipped))
+    return records
+
+
+def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_success, target,
+             delta, skipped) -> dict:
+    coverage = [n / size for (n, _), size in runs]
+    precision = [tp / n for (n, tp), _ in runs if n > 0]
+    se = [math.sqrt(p * (1.0 - p) / n) for ((n, _), _), p in
+          zip([r for r in runs if r[0][0] > 0], precision, strict=True)]
+    violations = [p < target - 1e-12 for p in precision]
+    rate = float(np.mean(violations)) if violations else float("nan")
+    return {
+        "method": method, "classifier": classifier, "surrogate": surrogate,
+        "threshold": threshold, "direction": "higher" if higher_is_success else "lower",
+        "target": target, "delta": delta,
+        "coverage": float(np.mean(coverage)) if coverage else float("nan"),
+        "precision": float(np.mean(precision)) if precision else float("nan"),
+        "violation_rate": rate,
+        "violation_rate_se": (math.sqrt(rate * (1 - rate) / len(violations))
+                              if violations else float("nan")),
+        "test_precision_se": float(np.mean(se)) if se else float("nan"),
+        "empty_splits": sum(1 for (n, _), _ in runs if n == 0),
+        "n_splits": len(runs), "skipped_splits": skipped,
+    }
