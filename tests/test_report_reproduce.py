@@ -21,7 +21,7 @@ from graspsim.report.reproduce import (
 )
 
 FIGURES = ("figure_3_3_energy", "success_rates", "figure_4_1_contours", "figure_4_2_grasps",
-           "figure_4_3_precision", "fidelity_base_rates", "fidelity_gallery")
+           "figure_4_3_precision", "fidelity_base_rates", "fidelity_gallery", "trust")
 TABLES = ("table_4_1", "table_a_1", "tpr_at_fpr", "table_4_1_vs_thesis", "table_a_1_vs_thesis")
 
 
@@ -130,6 +130,13 @@ def test_reproduce_quick_end_to_end(tmp_path, capsys):
         assert f["outcome"] in report
     assert "0.8367" in report  # the thesis' numbers beside ours
     assert "## Fidelity of the ground truth" in report and "pinch_static" in report
+    trust = json.loads((out / "trust.json").read_text())
+    assert trust["delta"] == 0.1
+    assert {(r["method"], r["target"]) for r in trust["results"]} == {
+        (m, t) for m in ("none", "thesis", "guaranteed") for t in (0.8, 0.85, 0.9, 0.95)}
+    for r in trust["results"]:
+        assert r["n_splits"] + r["skipped_splits"] == 10 and 0.0 <= r["coverage"] <= 1.0
+    assert "## Trust: promised against delivered precision" in report
 
     # Again into the same folder: the dataset is reused, the outputs replaced.
     assert main(["reproduce", "--quick", "--quiet", "--workers", "2", "--out", str(out)]) == 0

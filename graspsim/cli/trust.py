@@ -101,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     records = []
     for column, grasps in tables.items():
         records += trust_records(grasps, surrogate=column, threshold=args.threshold,
-                                 higher_is_success=args.higher_is_success, target=args.target,
+                                 higher_is_success=args.higher_is_success,
+                                 targets=(args.target,),
                                  delta=args.delta, n_splits=args.splits, seed=args.seed,
                                  bin_size=args.bin_size)
     records = [_clean(r) for r in records]

@@ -44,18 +44,20 @@ def _score(labels, accept, truth, positive) -> tuple[int, int]:
 
 
 def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
-                  higher_is_success: bool = False, target: float = 0.9, delta: float = 0.1,
-                  n_splits: int = 100, seed: int = 0, bin_size: int = 30,
+                  higher_is_success: bool = False, targets: tuple[float, ...] = (0.9,),
+                  delta: float = 0.1, n_splits: int = 100, seed: int = 0, bin_size: int = 30,
                   classifiers: tuple[str, ...] = ("global_gp", "global_lr", "local_lr"),
                   success_threshold: float = 0.8) -> list[dict]:
-    """The records of one surrogate column (see the module docstring)."""
+    """The records of one surrogate column (see the module docstring), for every target
+    (each classifier is fitted once per split and filtered at every target)."""
     table = oriented(grasps, higher_is_success)
     cut = -threshold if higher_is_success else threshold
+    targets = tuple(float(t) for t in targets)
     config = ExperimentConfig(n_splits=n_splits, seed=seed, bin_sizes=(bin_size,),
-                              energy_thresholds=(cut,), precision_cutoffs=(target,),
+                              energy_thresholds=(cut,), precision_cutoffs=targets,
                               classifiers=classifiers, success_threshold=success_threshold,
                               undefined_precision="accept", n_jobs=1)
-    per = {(m, c): [] for m in METHODS for c in classifiers}
+    per = {(m, c, t): [] for t in targets for m in METHODS for c in classifiers}
     skipped = 0
     for split in range(n_splits):
         rows = split_thirds(table.n_rows, split, seed)
@@ -69,27 +71,26 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                                    split=split, config=config)
             X_cal, truth_cal = fitted.part("calibration")
             X_test, truth_test = fitted.part("test")
-            filters = {
-                "thesis": fitted.precision_filter(target),
-                "guaranteed": GuaranteedPrecisionFilter(
-                    fitted.classifier, fitted.partition, target=target, delta=delta,
-                    prediction_cutoff=config.prediction_cutoff, random_state=split,
-                ).fit(X_cal, truth_cal.astype(np.int64)),
-            }
             labels = fitted.classifier.predict(X_test)
             positive = fitted.classifier.classes_[1]
-            per[("none", name)].append(
-                (_score(labels, np.ones(len(X_test), bool), truth_test, positive), len(X_test)))
-            for method, flt in filters.items():
-                _, accept = flt.predict_selective(X_test)
-                per[(method, name)].append(
-                    (_score(labels, accept, truth_test, positive), len(X_test)))
-    records = []
-    for (method, name), runs in per.items():
-        records.append(_summary(runs, method=method, classifier=name, surrogate=surrogate,
-                                threshold=threshold, higher_is_success=higher_is_success,
-                                target=target, delta=delta, skipped=skipped))
-    return records
+            everything = _score(labels, np.ones(len(X_test), bool), truth_test, positive)
+            for target in targets:
+                filters = {
+                    "thesis": fitted.precision_filter(target),
+                    "guaranteed": GuaranteedPrecisionFilter(
+                        fitted.classifier, fitted.partition, target=target, delta=delta,
+                        prediction_cutoff=config.prediction_cutoff, random_state=split,
+                    ).fit(X_cal, truth_cal.astype(np.int64)),
+                }
+                per[("none", name, target)].append((everything, len(X_test)))
+                for method, flt in filters.items():
+                    _, accept = flt.predict_selective(X_test)
+                    per[(method, name, target)].append(
+                        (_score(labels, accept, truth_test, positive), len(X_test)))
+    return [_summary(runs, method=method, classifier=name, surrogate=surrogate,
+                     threshold=threshold, higher_is_success=higher_is_success, target=target,
+                     delta=delta, skipped=skipped)
+            for (method, name, target), runs in per.items()]
 
 
 def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_success, target,

@@ -19,9 +19,10 @@ def _quantiles(values: np.ndarray) -> str:
 
 
 def report_markdown(table, grasps, result, findings, tables, figures, manifest, provenance,
-                    dropped, fidelity=None) -> str:
+                    dropped, fidelity=None, trust=None) -> str:
     """``report.md``: findings, dataset summary, fidelity, tables beside the thesis', figures,
-    timings. ``fidelity``: :func:`graspsim.report.fidelity.write_fidelity`'s result, or None."""
+    timings. ``fidelity``: :func:`graspsim.report.fidelity.write_fidelity`'s result, ``trust``:
+    :func:`graspsim.report.trust.trust_section`'s; None leaves the section out."""
     from graspsim.report.thesis import OUTCOMES, thesis_findings
 
     cfg = result.config
@@ -100,6 +101,10 @@ def report_markdown(table, grasps, result, findings, tables, figures, manifest, 
         from graspsim.report.fidelity import fidelity_markdown
 
         lines += [fidelity_markdown(fidelity, _figure)]
+    if trust is not None:
+        from graspsim.report.trust import trust_markdown
+
+        lines += trust_markdown(trust)
 
     # -- tables
     by_name = {t.name: t for t in tables}
@@ -150,5 +155,6 @@ def report_markdown(table, grasps, result, findings, tables, figures, manifest, 
               "- `experiment/`: `graspsim evaluate`'s output: every record, `run.json`",
               "- `findings.json`: the findings with their numbers",
               "- `fidelity.json`: the fidelity numbers and the physics validation",
+              "- `trust.json`: the trust section's records",
               "- `reproduce.json`: configs, versions, timings", ""]
     return "\n".join(lines)

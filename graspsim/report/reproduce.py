@@ -1,6 +1,6 @@
 """The thesis end to end: objects, dataset, experiment, figures, tables and ``report.md``.
 
-:func:`reproduce` (``graspsim reproduce``) runs six stages into ``DIR``:
+:func:`reproduce` (``graspsim reproduce``) runs seven stages into ``DIR``:
 
 1. *objects*: builds the config's built-in objects (a cached build takes milliseconds);
 2. *dataset*: :func:`graspsim.data.generate` into ``DIR/dataset`` (resumable: a complete dataset
@@ -10,23 +10,26 @@
    histogram;
 5. *fidelity*: ``graspsim validate`` with the dataset's shake settings, base rates beside the
    anchors, success by skewness band, a seeded gallery (:mod:`graspsim.report.fidelity`);
-6. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
+6. *trust*: the thesis filter's promised against delivered precision beside the guaranteed
+   filter, at targets 0.8-0.95, and the risk-coverage figure (:mod:`graspsim.report.trust`);
+7. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
 
 Output layout (see the README's "Reproducing the thesis")::
 
     DIR/dataset/        graspsim generate's dataset (manifest, shards, journal)
     DIR/figures/        figure_3_3_energy, success_rates, figure_4_1_contours,
                         figure_4_2_grasps, figure_4_3_precision, fidelity_base_rates,
-                        fidelity_gallery (.png and .pdf each)
+                        fidelity_gallery, trust (.png and .pdf each)
     DIR/tables/         table_4_1, table_a_1, tpr_at_fpr, table_4_1_vs_thesis,
                         table_a_1_vs_thesis (.md, .csv, .json each)
     DIR/experiment/     graspsim evaluate's output (every record, run.json)
     DIR/findings.json   the thesis' findings and their outcomes on our data
     DIR/fidelity.json   the fidelity numbers and the physics validation
+    DIR/trust.json      the trust section's records (every method, classifier and target)
     DIR/reproduce.json  what was run: configs, versions, stage timings, files
     DIR/report.md       everything tied together
 
-The outputs of stages 3-6 are written into a temporary folder inside ``DIR`` and moved into place
+The outputs of stages 3-7 are written into a temporary folder inside ``DIR`` and moved into place
 only when all are written; the dataset is durable on its own (journal). ``DIR`` may be new, empty,
 hold only a dataset, or hold an earlier reproduction; anything else is refused before any work.
 
@@ -68,9 +71,9 @@ N_RENDERS = 6
 RENDER_SIZE = (320, 240)
 FORMAT = "graspsim-reproduce"
 #: What ``DIR`` may hold: the dataset, and (with ``reproduce.json``) an earlier reproduction.
-OUTPUTS = ("figures", "tables", "experiment", "findings.json", "fidelity.json", "report.md",
-           "reproduce.json")
-STAGES = ("objects", "dataset", "experiment", "figures", "fidelity", "report")
+OUTPUTS = ("figures", "tables", "experiment", "findings.json", "fidelity.json", "trust.json",
+           "report.md", "reproduce.json")
+STAGES = ("objects", "dataset", "experiment", "figures", "fidelity", "trust", "report")
 
 
 class ReproduceDirError(GraspsimError):
@@ -305,6 +308,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
     from graspsim.report.fidelity import write_fidelity
     from graspsim.report.markdown import report_markdown
     from graspsim.report.thesis import check_findings
+    from graspsim.report.trust import trust_section
 
     started = time.perf_counter()
     settings = load_settings(config, quick=quick, workers=workers)
@@ -351,6 +355,12 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
             indent=2) + "\n")
         log.done(f"validation {'passed' if fidelity['validation'].passed else 'FAILED'}; base "
                  f"rate {fidelity['summary']['overall']['base_rate']:.1%}")
+        log.stage("trust", "the thesis filter's promised vs delivered precision, guaranteed "
+                  "filter, risk-coverage")
+        trust = trust_section(grasps, result.config, staging / "figures")
+        (staging / "trust.json").write_text(json.dumps(json_ready(
+            {"delta": trust["delta"], "results": trust["records"]}), indent=2) + "\n")
+        log.done()
         log.stage("report", "tables, findings, report.md")
         tables = _write_tables(staging / "tables", result)
         write_report(result, staging / "experiment")
@@ -359,7 +369,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
         provenance = _provenance(settings, generated, manifest, result, dict(log.seconds),
                                  dropped)
         text = report_markdown(table, grasps, result, findings, tables, figures, manifest,
-                               provenance, dropped, fidelity)
+                               provenance, dropped, fidelity, trust)
         (staging / "report.md").write_text(text, encoding="utf-8")
         log.done()
         provenance["seconds"] = dict(log.seconds)
