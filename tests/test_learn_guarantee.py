@@ -115,6 +115,9 @@ def test_cli_trust_json_and_refusals(tmp_path, capsys):
     for r in results:
         assert 0.0 <= r["coverage"] <= 1.0 and r["threshold"] == 30.0
         assert r["direction"] == "lower" and r["target"] == 0.9 and r["delta"] == 0.1
+        if r["violation_rate"] is not None:  # empty splits count as kept promises
+            assert r["violations_per_split"] == pytest.approx(
+                r["violation_rate"] * (r["n_splits"] - r["empty_splits"]) / r["n_splits"])
     none = [r for r in results if r["method"] == "none"]
     assert all(r["empty_splits"] == 0 for r in none)
     saved = json.loads((tmp_path / "t" / "trust.json").read_text())["results"]

@@ -66,15 +66,16 @@ def register(subparsers) -> None:
 
 def _table(records: list[dict]) -> str:
     head = ("| surrogate | classifier | method | coverage | precision | violation rate "
-            "(± s.e.) | test precision s.e. | empty splits |\n|:---|:---|:---|---:|---:|---:|---:|"
-            "---:|")
+            "(± s.e.) | violations per split | test precision s.e. | empty splits |\n"
+            "|:---|:---|:---|---:|---:|---:|---:|---:|---:|")
     lines = [head]
     for r in records:
         def f(x, d=3):
             return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{d}f}"
         lines.append(f"| {r['surrogate']} | {r['classifier']} | {r['method']} | "
                      f"{f(r['coverage'])} | {f(r['precision'])} | {f(r['violation_rate'], 2)} ± "
-                     f"{f(r['violation_rate_se'], 2)} | {f(r['test_precision_se'])} | "
+                     f"{f(r['violation_rate_se'], 2)} | {f(r['violations_per_split'], 2)} | "
+                     f"{f(r['test_precision_se'])} | "
                      f"{r['empty_splits']} / {r['n_splits']} |")
     return "\n".join(lines) + "\n"
 

@@ -12,7 +12,9 @@ by the points it accepts as predicted successes. Per (method, classifier) record
 - ``violation_rate``: share of those splits whose realized precision is below ``target``, with
   ``violation_rate_se`` (its binomial error over the splits) and ``test_precision_se`` (the mean
   binomial error of a split's realized precision, the noise of a test third itself);
-- ``empty_splits``: splits where nothing was accepted (precision undefined).
+- ``empty_splits``: splits where nothing was accepted (precision undefined);
+- ``violations_per_split``: violations over all splits, an empty one counted as no violation
+  (the guarantee's measure: a filter that accepts nothing promises nothing).
 """
 
 from __future__ import annotations
@@ -110,6 +112,8 @@ def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_succes
         "violation_rate": rate,
         "violation_rate_se": (math.sqrt(rate * (1 - rate) / len(violations))
                               if violations else float("nan")),
+        # the guarantee's own measure: a split that accepts nothing promises nothing
+        "violations_per_split": sum(violations) / len(runs) if runs else float("nan"),
         "test_precision_se": float(np.mean(se)) if se else float("nan"),
         "empty_splits": sum(1 for (n, _), _ in runs if n == 0),
         "n_splits": len(runs), "skipped_splits": skipped,

@@ -80,17 +80,20 @@ def trust_markdown(section: dict | None) -> list[str]:
         f"The thesis' filter at cutoff {t:g} promises precision {t:g} where it predicts; what it "
         f"delivers on the test thirds, beside the guaranteed filter (precision >= {t:g} with "
         f"probability >= {1 - section['delta']:g}: pooled kd-tree leaves, fixed-sequence "
-        "Clopper-Pearson bounds; `graspsim trust`). A test third's precision is itself a sample "
+        "Clopper-Pearson bounds; `graspsim trust`). The violation rate counts the splits that "
+        "accepted something; violations per split count every split (one that accepts nothing "
+        "promises nothing), the guarantee's measure. A test third's precision is itself a sample "
         "(its error in the last-but-one column), so a region whose true precision equals the "
         "target falls below it in about half the splits.", "",
         "| Classifier | Method | Coverage | Precision | Violation rate (± s.e.) | "
-        "Test precision s.e. | Empty splits |",
-        "|:---|:---|---:|---:|---:|---:|---:|",
+        "Violations per split | Test precision s.e. | Empty splits |",
+        "|:---|:---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(f"| {r['classifier']} | {r['method']} | {f(r['coverage'])} | "
                      f"{f(r['precision'])} | {f(r['violation_rate'], 2)} ± "
-                     f"{f(r['violation_rate_se'], 2)} | {f(r['test_precision_se'])} | "
+                     f"{f(r['violation_rate_se'], 2)} | {f(r['violations_per_split'], 2)} | "
+                     f"{f(r['test_precision_se'])} | "
                      f"{r['empty_splits']} / {r['n_splits']} |")
     png = section["figure"][0]
     pdf = png.with_suffix(".pdf").name
