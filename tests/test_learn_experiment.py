@@ -104,7 +104,7 @@ def test_summary_leaves_undefined_splits_out_of_the_mean(result):
         if record["undefined_splits"] < len(precision):
             assert record["precision_mean"] == pytest.approx(np.nanmean(precision))
         assert record["predicted_mean"] == pytest.approx(m["predicted"].mean())
-        assert record["cutoff"] is None or record["undefined_precision"] == "abstain"
+        assert record["cutoff"] is None or record["undefined_precision"] == "accept"
 
 
 def test_mean_std_never_scores_undefined_as_zero():
@@ -125,13 +125,18 @@ def test_a_surrogate_that_lies_everywhere_leaves_precision_undefined():
     grasps = LabelledGrasps(X, energy, success, ("a", "b"))
     config = ExperimentConfig(
         n_splits=4, bin_sizes=(20,), energy_thresholds=(30.0,), classifiers=("global_lr",),
-        precision_cutoffs=(None, 0.5), n_jobs=1,
+        precision_cutoffs=(None, 0.5), n_jobs=1, undefined_precision="abstain",
     )
     records = run_experiment(grasps, config).summary()
     unfiltered, filtered = records
     assert unfiltered["undefined_splits"] == 0 and unfiltered["precision_mean"] < 0.1
     assert filtered["undefined_splits"] == 4 and np.isnan(filtered["precision_mean"])
     assert filtered["predicted_mean"] == 0
+    # the thesis' rule keeps the leaves that predict no success (no precision to fall short):
+    # their points are predicted (as failures), and still no success is
+    _, kept = run_experiment(grasps, config.replace(undefined_precision="accept")).summary()
+    assert kept["undefined_splits"] == 4 and np.isnan(kept["precision_mean"])
+    assert kept["predicted_mean"] > 0
 
 
 def test_parallel_splits_give_the_same_result(grasps, result):

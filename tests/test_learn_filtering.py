@@ -41,10 +41,12 @@ def test_leaf_precision_by_hand():
 
 def test_accepted_leaves_cutoff_and_undefined_policy():
     precision = np.array([0.5, 0.0, np.nan, 4 / 5, 0.9])
-    np.testing.assert_array_equal(accepted_leaves(precision, 0.5), [1, 0, 0, 1, 1])
+    # the default is the thesis' rule: an undefined leaf is not eliminated
+    np.testing.assert_array_equal(accepted_leaves(precision, 0.5), [1, 0, 1, 1, 1])
     # 4/5 passes a cutoff of 0.8 even when the cutoff was computed as 0.1 * 8.
-    np.testing.assert_array_equal(accepted_leaves(precision, 0.1 * 8), [0, 0, 0, 1, 1])
-    np.testing.assert_array_equal(accepted_leaves(precision, 0.8, "accept"), [0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(accepted_leaves(precision, 0.1 * 8, "abstain"),
+                                  [0, 0, 0, 1, 1])
+    np.testing.assert_array_equal(accepted_leaves(precision, 0.8, "abstain"), [0, 0, 0, 1, 1])
     np.testing.assert_array_equal(accepted_leaves(precision, None), [1, 1, 1, 1, 1])
     with pytest.raises(ValueError, match="undefined_precision"):
         accepted_leaves(precision, 0.8, "zero")
@@ -149,10 +151,11 @@ def test_undefined_precision_policy(half_trusted):
     parts, classifier, partition = half_trusted
     X_cal, _, truth_cal = parts["calibration"]
     X_test, _, _ = parts["test"]
-    abstain = PrecisionFilter(classifier, partition, precision_cutoff=0.8).fit(X_cal, truth_cal)
-    accept = PrecisionFilter(
-        classifier, partition, precision_cutoff=0.8, undefined_precision="accept"
+    abstain = PrecisionFilter(
+        classifier, partition, precision_cutoff=0.8, undefined_precision="abstain"
     ).fit(X_cal, truth_cal)
+    accept = PrecisionFilter(classifier, partition, precision_cutoff=0.8).fit(X_cal, truth_cal)
+    assert accept.get_params()["undefined_precision"] == "accept"  # the thesis' rule
     undefined = np.isnan(abstain.leaf_precision_)
     assert abstain.n_undefined_leaves_ == undefined.sum() > 0
     assert not abstain.leaf_accepted_[undefined].any()

@@ -50,7 +50,9 @@ class ExperimentConfig:
     classifiers : tuple of str
         Names in :data:`graspsim.learn.classifiers.CLASSIFIER_LABELS`.
     undefined_precision : str
-        Policy for leaves without a positive calibration prediction: "abstain" or "accept".
+        Policy for leaves without a positive calibration prediction: "accept" (the default, the
+        thesis' rule: only "nodes with a precision of less than this value" are eliminated, and
+        such a leaf has no precision) or "abstain".
     lr_c : float
         Inverse L2 regularisation strength of the global and local logistic regressions.
     gp_restarts : int
@@ -72,7 +74,7 @@ class ExperimentConfig:
     success_threshold: float = 0.8
     fpr_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
     classifiers: tuple[str, ...] = tuple(CLASSIFIER_LABELS)
-    undefined_precision: str = "abstain"
+    undefined_precision: str = "accept"
     lr_c: float = 1.0
     gp_restarts: int = 0
     n_jobs: int = 2

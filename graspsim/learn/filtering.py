@@ -9,8 +9,10 @@ precision is below the precision cutoff are abstained.
 
 A leaf where the classifier predicts no positive on the calibration set (or which holds no
 calibration point) has undefined precision (0 / 0). What to do there is a policy,
-``undefined_precision``: ``"abstain"`` (the default: no evidence of precision, so no prediction)
-or ``"accept"``.
+``undefined_precision``: ``"accept"`` (the default, the thesis' rule: it eliminates "nodes with
+a precision of less than this value", and such a node has no precision) or ``"abstain"`` (no
+evidence of precision, so no prediction). Neither is a guarantee: see
+:class:`graspsim.learn.GuaranteedPrecisionFilter`.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ def leaf_precision(
 
 
 def accepted_leaves(
-    precision: np.ndarray, precision_cutoff: float | None, undefined_precision: str = "abstain"
+    precision: np.ndarray, precision_cutoff: float | None, undefined_precision: str = "accept"
 ) -> np.ndarray:
     """Leaves kept by the filter: ``precision : (n_leaves,) float`` (NaN undefined) -> bool.
 
@@ -116,8 +118,8 @@ class PrecisionFilter(ClassifierMixin, BaseEstimator):
         Leaves with calibration precision below it are abstained; None keeps all leaves.
     prediction_cutoff : float in [0, 1]
         Probability of the positive class at or above which a point is predicted positive.
-    undefined_precision : "abstain" or "accept"
-        Policy for leaves without a positive calibration prediction.
+    undefined_precision : "accept" or "abstain"
+        Policy for leaves without a positive calibration prediction ("accept": the thesis' rule).
 
     Attributes
     ----------
@@ -139,7 +141,7 @@ class PrecisionFilter(ClassifierMixin, BaseEstimator):
         partition,
         precision_cutoff: float | None = 0.8,
         prediction_cutoff: float = 0.5,
-        undefined_precision: str = "abstain",
+        undefined_precision: str = "accept",
     ):
         self.classifier = classifier
         self.partition = partition
