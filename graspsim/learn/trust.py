@@ -3,7 +3,8 @@
 Over seeded train / calibration / test thirds (the experiment's :func:`split_thirds`), for each
 classifier trained on a surrogate label: ``none`` (every predicted success), ``thesis`` (the
 thesis' point-estimate leaf filter at cutoff = target, :class:`PrecisionFilter`, leaves without a
-calibration precision kept as the thesis' rule keeps them) and ``guaranteed``
+calibration precision kept as the thesis' rule keeps them), ``thesis_abstain`` (the same with
+those leaves abstained, the earlier default) and ``guaranteed``
 (:class:`GuaranteedPrecisionFilter` at ``target`` and ``delta``). Each is scored on the test third
 by the points it accepts as predicted successes. Per (method, classifier) record:
 
@@ -28,9 +29,10 @@ from threadpoolctl import threadpool_limits
 from graspsim.learn.config import ExperimentConfig
 from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
+from graspsim.learn.filtering import PrecisionFilter
 from graspsim.learn.guarantee import GuaranteedPrecisionFilter
 
-METHODS = ("none", "thesis", "guaranteed")
+METHODS = ("none", "thesis", "thesis_abstain", "guaranteed")
 
 
 def oriented(grasps: LabelledGrasps, higher_is_success: bool) -> LabelledGrasps:
@@ -79,6 +81,10 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
             for target in targets:
                 filters = {
                     "thesis": fitted.precision_filter(target),
+                    "thesis_abstain": PrecisionFilter(
+                        fitted.classifier, fitted.partition, precision_cutoff=target,
+                        prediction_cutoff=config.prediction_cutoff,
+                        undefined_precision="abstain").fit(X_cal, truth_cal.astype(np.int64)),
                     "guaranteed": GuaranteedPrecisionFilter(
                         fitted.classifier, fitted.partition, target=target, delta=delta,
                         prediction_cutoff=config.prediction_cutoff, random_state=split,

@@ -17,7 +17,8 @@ from graspsim.report.figures import _new_figure, save_figure
 TARGETS = (0.8, 0.85, 0.9, 0.95)
 TABLE_TARGET = 0.9
 DELTA = 0.1
-_STYLE = {"none": ("k", "x"), "thesis": ("tab:orange", "o"), "guaranteed": ("tab:blue", "s")}
+_STYLE = {"none": ("k", "x"), "thesis": ("tab:orange", "o"),
+          "thesis_abstain": ("tab:green", "^"), "guaranteed": ("tab:blue", "s")}
 
 
 def trust_section(grasps, config, folder: Path) -> dict:
