@@ -126,8 +126,30 @@ def test_cli_trust_json_and_refusals(tmp_path, capsys):
                  "--threshold", "0.5", "--higher-is-success", "--json"]) == 0
     flipped = json.loads(capsys.readouterr().out)["results"]
     assert {r["direction"] for r in flipped} == {"higher"}
+    # a documented surrogate brings its own direction and threshold (epsilon: > 0)
+    assert main(["trust", str(path), "--splits", "2", "--surrogate", "epsilon", "--json"]) == 0
+    documented = json.loads(capsys.readouterr().out)["results"]
+    assert {(r["direction"], r["threshold"]) for r in documented} == {("higher", 0.0)}
     with pytest.raises(SystemExit):
         main(["trust", str(path), "--target", "1.5"])
     assert "expected a number in (0, 1)" in capsys.readouterr().err
     assert main(["trust", str(path), "--surrogate", "nonesuch"]) == 2
+    assert "'nonesuch' has no documented threshold" in capsys.readouterr().err
+    assert main(["trust", str(path), "--surrogate", "nonesuch", "--threshold", "1"]) == 2
     assert "missing column(s) ['nonesuch']" in capsys.readouterr().err
+
+
+def test_documented_surrogates_and_their_overrides():
+    from graspsim.errors import ConfigError
+    from graspsim.learn.surrogates import SURROGATES, surrogate
+    from graspsim.schema import ENERGY_COLUMNS
+
+    assert set(SURROGATES) == {*ENERGY_COLUMNS, "epsilon", "wrench_volume"}
+    assert surrogate("energy_contact") == SURROGATES["energy_contact"]
+    assert (surrogate("energy_contact").threshold, surrogate("epsilon").higher_is_success) == (
+        30.0, True)
+    given = surrogate("energy_contact", threshold=20.0)
+    assert (given.threshold, given.higher_is_success, given.meaning) == (20.0, False, "given")
+    with pytest.raises(ConfigError, match="has no documented threshold.*pass --threshold"):
+        surrogate("my_score")
+    assert surrogate("my_score", 0.5, True).higher_is_success

@@ -48,12 +48,14 @@ def register(subparsers) -> None:
                         help=f"surrogate column(s), comma-separated (default {SURROGATE_COLUMN})")
     parser.add_argument("--truth", default=TRUTH_COLUMN,
                         help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
-    parser.add_argument("--threshold", type=float, default=30.0,
-                        help="surrogate success: the column below this (default 30, the "
-                        "thesis' table setting)")
-    parser.add_argument("--higher-is-success", action="store_true",
-                        help="surrogate success is the column above --threshold (epsilon, "
-                        "volume)")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="surrogate success: the column below this; default: each "
+                        "column's documented threshold (graspsim.learn.surrogates: "
+                        "energy_contact 30, the thesis' table setting; force closure for the "
+                        "quality energies, epsilon and wrench_volume)")
+    parser.add_argument("--higher-is-success", action="store_true", default=None,
+                        help="surrogate success is the column above --threshold (default: "
+                        "each column's documented direction)")
     parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
     parser.add_argument("--delta", type=_fraction, default=0.1,
                         help="allowed probability that the certified precision is below target")
@@ -87,6 +89,7 @@ def _clean(record: dict) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from graspsim.learn.dataset import read_grasps
+    from graspsim.learn.surrogates import surrogate
     from graspsim.learn.trust import trust_records
 
     if args.splits < 1 or args.bin_size < 2:
@@ -97,13 +100,15 @@ def run(args: argparse.Namespace) -> int:
             return args.features
         return tuple(name for name in METRIC_NAMES if name != column)
 
+    defined = {column: surrogate(column, args.threshold, args.higher_is_success)
+               for column in args.surrogate}
     tables = {column: read_grasps(args.dataset, features=features_for(column),
                                   surrogate=column, truth=args.truth)
               for column in args.surrogate}  # every column checked before any work
     records = []
     for column, grasps in tables.items():
-        records += trust_records(grasps, surrogate=column, threshold=args.threshold,
-                                 higher_is_success=args.higher_is_success,
+        records += trust_records(grasps, surrogate=column, threshold=defined[column].threshold,
+                                 higher_is_success=defined[column].higher_is_success,
                                  targets=(args.target,),
                                  delta=args.delta, n_splits=args.splits, seed=args.seed,
                                  bin_size=args.bin_size)

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
 from graspsim.learn.config import ExperimentConfig
@@ -62,6 +64,7 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                               classifiers=classifiers, success_threshold=success_threshold,
                               undefined_precision="accept", n_jobs=1)
     per = {(m, c, t): [] for t in targets for m in METHODS for c in classifiers}
+    converge_warnings = dict.fromkeys(classifiers, 0)  # counted, as the experiment counts them
     skipped = 0
     for split in range(n_splits):
         rows = split_thirds(table.n_rows, split, seed)
@@ -70,9 +73,15 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
             skipped += 1  # one surrogate class in the training third: nothing to learn
             continue
         for name in classifiers:
-            with threadpool_limits(limits=1):
+            with threadpool_limits(limits=1), warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", ConvergenceWarning)
                 fitted = fit_split(table, name, bin_size=bin_size, energy_threshold=cut,
                                    split=split, config=config)
+            converge_warnings[name] += sum(issubclass(w.category, ConvergenceWarning)
+                                           for w in caught)
+            for w in caught:
+                if not issubclass(w.category, ConvergenceWarning):
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             X_cal, truth_cal = fitted.part("calibration")
             X_test, truth_test = fitted.part("test")
             labels = fitted.classifier.predict(X_test)
@@ -95,9 +104,10 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                     _, accept = flt.predict_selective(X_test)
                     per[(method, name, target)].append(
                         (_score(labels, accept, truth_test, positive), len(X_test)))
-    return [_summary(runs, method=method, classifier=name, surrogate=surrogate,
-                     threshold=threshold, higher_is_success=higher_is_success, target=target,
-                     delta=delta, skipped=skipped)
+    return [{**_summary(runs, method=method, classifier=name, surrogate=surrogate,
+                        threshold=threshold, higher_is_success=higher_is_success,
+                        target=target, delta=delta, skipped=skipped),
+             "convergence_warnings": converge_warnings[name]}
             for (method, name, target), runs in per.items()]
 
 

@@ -1,0 +1,61 @@
+"""The surrogate columns of a graspsim dataset: which way is success, and where the line is.
+
+Each surrogate label is "success when the column is below (or above) its threshold". The
+directions and thresholds are the scorers' own definitions, not fitted to the ground truth:
+
+- ``energy_contact``: GraspIt!'s contact energy, lower is better; 30, the thesis' table setting
+  (it reports 20, 30 and 40).
+- ``energy_potential_quality``, ``energy_guided_potential_quality``: GraspIt!'s potential-quality
+  energies are negative exactly at force closure (``-epsilon``) and positive otherwise; below 0.
+- ``energy_autograsp_quality``: the negated autoGrasp quality (volume-weighted epsilon), 0 without
+  force closure; below 0.
+- ``epsilon``, ``wrench_volume``: the Ferrari-Canny epsilon and the grasp wrench space's volume,
+  higher is better, 0 without force closure; above 0.
+
+So every surrogate but the contact energy reads "force closure" in its own units; the contact
+energy reads how close the fingers' virtual contacts are to the surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from graspsim.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Surrogate:
+    """A surrogate column: success is ``column < threshold`` (or ``>`` when higher_is_success)."""
+
+    column: str
+    threshold: float
+    higher_is_success: bool
+    meaning: str
+
+
+SURROGATES = {s.column: s for s in (
+    Surrogate("energy_contact", 30.0, False, "virtual contacts near the surface (thesis: < 30)"),
+    Surrogate("energy_potential_quality", 0.0, False, "force closure (negative: -epsilon)"),
+    Surrogate("energy_guided_potential_quality", 0.0, False,
+              "force closure (negative: -epsilon)"),
+    Surrogate("energy_autograsp_quality", 0.0, False, "force closure (negated quality)"),
+    Surrogate("epsilon", 0.0, True, "force closure (Ferrari-Canny epsilon > 0)"),
+    Surrogate("wrench_volume", 0.0, True, "force closure (wrench-space volume > 0)"),
+)}
+
+
+def surrogate(column: str, threshold: float | None = None,
+              higher_is_success: bool | None = None) -> Surrogate:
+    """The documented surrogate ``column``, its threshold or direction overridden where given;
+    a column without a documented definition needs both (ConfigError naming the fix)."""
+    known = SURROGATES.get(column)
+    if known is None:
+        if threshold is None:
+            raise ConfigError(f"surrogate {column!r} has no documented threshold (documented: "
+                              f"{', '.join(SURROGATES)}): pass --threshold (and "
+                              "--higher-is-success if higher values are better)")
+        return Surrogate(column, float(threshold), bool(higher_is_success), "given")
+    return Surrogate(
+        column, known.threshold if threshold is None else float(threshold),
+        known.higher_is_success if higher_is_success is None else bool(higher_is_success),
+        known.meaning if threshold is None and higher_is_success is None else "given")
