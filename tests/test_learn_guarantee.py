@@ -80,8 +80,7 @@ def test_the_trusted_half_is_certified_and_the_guarantee_holds():
         X_train = rng.uniform(0.0, 1.0, (300, 2))
         clf, tree = _always_success(X_train), KDTreePartition(max_points=30).fit(X_train)
         X_cal, y_cal = _table(rng, 1500, p_of_x)
-        g = GuaranteedPrecisionFilter(clf, tree, target=0.9, delta=0.1,
-                                      order="calibration").fit(X_cal, y_cal)
+        g = GuaranteedPrecisionFilter(clf, tree, target=0.9, delta=0.1).fit(X_cal, y_cal)
         accepted = g.accept(fresh)
         if accepted.any():
             violations += p_of_x(fresh[accepted]).mean() < 0.9
@@ -94,14 +93,49 @@ def test_estimator_contract():
     X = np.random.default_rng(2).uniform(size=(100, 2))
     clf, tree = _always_success(X), KDTreePartition(max_points=20).fit(X)
     g = GuaranteedPrecisionFilter(clf, tree, target=0.8, delta=0.2)
-    assert clone(g).get_params()["target"] == 0.8
+    again = clone(g).set_params(classifier=clf, partition=tree)  # clone unfits the inner models
+    assert again.get_params()["target"] == 0.8 and again.fit(X, np.ones(100, int)) is again
     labels, accept = g.fit(X, np.ones(100, int)).predict_selective(X)
-    assert labels.shape == accept.shape == (100,) and accept.all()  # 100 of 100 correct
-    assert g.certified_bound_ == pytest.approx(0.2 ** (1 / 100))
+    assert labels.shape == accept.shape == (100,) and accept.all()  # 50 of 50 tested correct
+    assert g.certified_bound_ == pytest.approx(0.2 ** (1 / 50))  # half the rows order, half test
     with pytest.raises(ValueError, match="target must be a number strictly between 0 and 1"):
         GuaranteedPrecisionFilter(clf, tree, target=1.0).fit(X, np.ones(100, int))
-    with pytest.raises(ValueError, match="order must be one of"):
-        GuaranteedPrecisionFilter(clf, tree, order="best").fit(X, np.ones(100, int))
+    with pytest.raises(ValueError, match=r"ground truth labels \['yes'\] are not among"):
+        g.fit(X, np.array(["yes"] * 100))
+
+
+class _TrueRate(DummyClassifier):
+    """A fitted classifier that returns the true success rate of each point."""
+
+    def __init__(self, rate=None):
+        self.rate = rate
+
+    def fit(self, X, y):
+        self.classes_ = np.array([0, 1])
+        return self
+
+    def predict_proba(self, X):
+        p = self.rate(np.asarray(X))
+        return np.stack([1.0 - p, p], axis=1)
+
+
+def test_ranking_by_the_testing_rows_own_scores_would_certify_the_sample():
+    """A fine checkerboard of success rates 1.0 and 0.76: every leaf's true precision is 0.88 <
+    0.9, and a classifier that knows the rate point by point. Ranking leaves by its confidence on
+    the testing rows would pick the leaves whose points fell on the 1.0 squares and certify them;
+    the held-out ordering part cannot, so regions are certified in at most delta of the runs."""
+    def rate(X):
+        return np.where((np.floor(X[:, 0] * 40) + np.floor(X[:, 1] * 40)) % 2 == 0, 1.0, 0.76)
+
+    rng = np.random.default_rng(4)
+    runs, certified = 150, 0
+    for _ in range(runs):
+        X_train = rng.uniform(size=(200, 2))
+        tree = KDTreePartition(max_points=10).fit(X_train)
+        clf = _TrueRate(rate).fit(X_train, None)
+        X_cal, y_cal = _table(rng, 300, rate)
+        certified += GuaranteedPrecisionFilter(clf, tree).fit(X_cal, y_cal).leaf_accepted_.any()
+    assert certified / runs <= 0.1 + 2 * math.sqrt(0.1 * 0.9 / runs)
 
 
 def test_cli_trust_json_and_refusals(tmp_path, capsys):

@@ -17,7 +17,10 @@ fixed-sequence testing (Angelopoulos et al. 2021):
    predicts positive gets a one-sided Clopper-Pearson lower bound at level ``delta``
    (:func:`precision_lower_bound`). Regions are tested in order, the first ones skipped while
    they hold fewer positive predictions than any bound could certify (``min_predictions``, a
-   count that uses no label); the filter accepts the last region whose bound reaches ``target``
+   count that uses no label; so is skipping a leaf that adds no testing prediction: the
+   hypotheses then depend on the testing rows' features but never on their labels, and the
+   guarantee holds given those features); the filter accepts the last region whose bound reaches
+   ``target``
    before the first that does not. Testing nested hypotheses in a fixed order, each at level
    ``delta``, and stopping at the first failure keeps the family-wise error at ``delta``: the
    accepted region's true precision is below ``target`` with probability at most ``delta``.
@@ -40,10 +43,6 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from graspsim.learn.filtering import _check_fraction
-
-#: How the candidate regions are ordered: by the classifier's confidence (no label, every
-#: calibration row tests) or by the precision on a held-out ordering part of the calibration rows.
-ORDERS = ("confidence", "calibration")
 
 
 def precision_lower_bound(true_positive, n_predicted, delta: float) -> np.ndarray:
@@ -100,17 +99,14 @@ class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
     """
 
     def __init__(self, classifier, partition, target: float = 0.9, delta: float = 0.1,
-                 prediction_cutoff: float = 0.5, order: str = "confidence",
-                 order_fraction: float = 0.5, start_share: float = 0.0,
+                 prediction_cutoff: float = 0.5, order_fraction: float = 0.5,
                  random_state: int = 0):
         self.classifier = classifier
         self.partition = partition
         self.target = target
         self.delta = delta
         self.prediction_cutoff = prediction_cutoff
-        self.order = order
         self.order_fraction = order_fraction
-        self.start_share = start_share
         self.random_state = random_state
 
     def _check_params(self) -> None:
@@ -121,8 +117,6 @@ class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
                 raise ValueError(f"{name} must be a number strictly between 0 and 1, "
                                  f"got {value!r}")
         _check_fraction("prediction_cutoff", self.prediction_cutoff)
-        if self.order not in ORDERS:
-            raise ValueError(f"order must be one of {ORDERS}, got {self.order!r}")
 
     def fit(self, X, y) -> GuaranteedPrecisionFilter:
         """Certify on ``X : (n, d) float`` with ground truth ``y : (n,)`` in ``classes_``."""
@@ -136,10 +130,13 @@ class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
         y = np.asarray(y)
         if y.ndim != 1 or len(y) != len(X):
             raise ValueError(f"y must be 1-D with one label per row of X, got shape {y.shape}")
+        unknown = np.setdiff1d(np.unique(y), classes)
+        if unknown.size:
+            raise ValueError(f"ground truth labels {unknown.tolist()} are not among the "
+                             f"classifier's classes {classes.tolist()}")
         self.classes_ = classes
         truth = y == classes[1]
-        probability = self.classifier.predict_proba(X)[:, 1]
-        predicted = probability >= self.prediction_cutoff
+        predicted = self._positive(X)
         leaves = self.partition.apply(X)
         n_leaves = self.partition.n_leaves_
 
@@ -148,35 +145,28 @@ class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
             n = np.bincount(leaves[rows & predicted], minlength=n_leaves)
             return tp, n
 
-        if self.order == "confidence":
-            # no label: the classifier's mean probability of success over the leaf's predicted
-            # successes; every calibration row is left for the test
-            test_rows = np.ones(len(X), dtype=bool)
-            n_pred = np.bincount(leaves[predicted], minlength=n_leaves)
-            total = np.bincount(leaves[predicted], weights=probability[predicted],
-                                minlength=n_leaves)
-            score = np.where(n_pred > 0, total / np.maximum(n_pred, 1), -np.inf)
-            self.leaf_order_ = np.lexsort((-n_pred, -score))
-        else:
-            rng = np.random.default_rng(self.random_state)
-            order_rows = np.zeros(len(X), dtype=bool)
-            order_rows[rng.permutation(len(X))[: int(round(self.order_fraction * len(X)))]] = True
-            test_rows = ~order_rows
-            tp_order, n_order = counts(order_rows)
-            smoothed = (tp_order + 1.0) / (n_order + 2.0)
-            self.leaf_order_ = np.lexsort((-n_order, -smoothed))
+        # the ordering part ranks the leaves; only the testing part's labels test them (ranking
+        # on the testing rows themselves, even by a label-free score such as the classifier's
+        # confidence, favours leaves whose sampled points sit where success is likely, and
+        # certifies the sample instead of the region)
+        rng = np.random.default_rng(self.random_state)
+        order_rows = np.zeros(len(X), dtype=bool)
+        order_rows[rng.permutation(len(X))[: int(round(self.order_fraction * len(X)))]] = True
+        test_rows = ~order_rows
+        tp_order, n_order = counts(order_rows)
+        smoothed = (tp_order + 1.0) / (n_order + 2.0)
+        self.leaf_order_ = np.lexsort((-n_order, -smoothed))
         tp_test, n_test = counts(test_rows)
         cum_tp = np.cumsum(tp_test[self.leaf_order_])
         cum_n = np.cumsum(n_test[self.leaf_order_])
         bounds = precision_lower_bound(cum_tp, cum_n, self.delta)
-        # the first region tested holds at least start_share of the predicted successes (and
-        # enough for any bound to reach the target): a count that reads no label
-        first = max(min_predictions(self.target, self.delta),
-                    self.start_share * (cum_n[-1] if len(cum_n) else 0))
+        first = min_predictions(self.target, self.delta)
         accepted_prefix, bound, tested = 0, 0.0, 0
         for k in range(n_leaves):
-            if cum_n[k] < first or (k + 1 < n_leaves and cum_n[k + 1] == cum_n[k]):
-                continue  # too few predictions to certify, or the next region predicts the same
+            if cum_n[k] < first or (k > 0 and cum_n[k] == cum_n[k - 1]):
+                # too few predictions for any bound to reach the target, or a leaf that adds no
+                # testing prediction (the region stays the first prefix with that evidence)
+                continue
             tested += 1
             if bounds[k] < self.target:
                 break

@@ -84,8 +84,10 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                     warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             X_cal, truth_cal = fitted.part("calibration")
             X_test, truth_test = fitted.part("test")
-            labels = fitted.classifier.predict(X_test)
+            # predicted success at the filters' own cutoff (predict's argmax can differ at 0.5)
             positive = fitted.classifier.classes_[1]
+            labels = np.where(fitted.classifier.predict_proba(X_test)[:, 1]
+                              >= config.prediction_cutoff, positive, fitted.classifier.classes_[0])
             everything = _score(labels, np.ones(len(X_test), bool), truth_test, positive)
             for target in targets:
                 filters = {
