@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -67,30 +66,11 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _table(records: list[dict]) -> str:
-    head = ("| surrogate | classifier | method | coverage | precision | violation rate "
-            "(± s.e.) | violations per split | test precision s.e. | empty splits |\n"
-            "|:---|:---|:---|---:|---:|---:|---:|---:|---:|")
-    lines = [head]
-    for r in records:
-        def f(x, d=3):
-            return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{d}f}"
-        lines.append(f"| {r['surrogate']} | {r['classifier']} | {r['method']} | "
-                     f"{f(r['coverage'])} | {f(r['precision'])} | {f(r['violation_rate'], 2)} ± "
-                     f"{f(r['violation_rate_se'], 2)} | {f(r['violations_per_split'], 2)} | "
-                     f"{f(r['test_precision_se'])} | "
-                     f"{r['empty_splits']} / {r['n_splits']} |")
-    return "\n".join(lines) + "\n"
-
-
-def _clean(record: dict) -> dict:
-    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in record.items()}
-
-
 def run(args: argparse.Namespace) -> int:
     from graspsim.learn.dataset import read_grasps
     from graspsim.learn.surrogates import surrogate
     from graspsim.learn.trust import trust_records
+    from graspsim.report.trust import trust_table
 
     if args.splits < 1 or args.bin_size < 2:
         raise ConfigError("--splits must be >= 1 and --bin-size >= 2")
@@ -112,16 +92,16 @@ def run(args: argparse.Namespace) -> int:
                                  targets=(args.target,),
                                  delta=args.delta, n_splits=args.splits, seed=args.seed,
                                  bin_size=args.bin_size)
-    records = [_clean(r) for r in records]
+    table = "\n".join(trust_table(records)) + "\n"
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         for name, text in (("trust.json", json.dumps({"results": records}, indent=1)),
-                           ("trust.md", _table(records))):
+                           ("trust.md", table)):
             with tempfile.NamedTemporaryFile("w", dir=args.out, delete=False) as handle:
                 handle.write(text)
             os.replace(handle.name, args.out / name)
     if args.json:
         print(json.dumps({"results": records}))
     else:
-        print(_table(records), end="")
+        print(table, end="")
     return 0

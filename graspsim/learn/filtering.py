@@ -101,7 +101,38 @@ def _check_fraction(name: str, value, allow_none: bool = False) -> None:
         raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
 
 
-class PrecisionFilter(ClassifierMixin, BaseEstimator):
+class SelectivePrediction:
+    """Prediction for a fitted filter over ``classifier`` and ``partition``: every point gets the
+    wrapped classifier's label at ``prediction_cutoff``; ``accept`` says where it stands (the
+    fitted ``leaf_accepted_``). Shared by the thesis' and the guaranteed filter."""
+
+    def _positive(self, X) -> np.ndarray:
+        return self.classifier.predict_proba(X)[:, 1] >= self.prediction_cutoff
+
+    def predict_proba(self, X) -> np.ndarray:
+        """The wrapped classifier's probabilities, ``(n, 2)``, for every point."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.classifier.predict_proba(X)
+
+    def predict(self, X) -> np.ndarray:
+        """Label of every point of ``X : (n, d)`` at the prediction cutoff -> ``(n,)``."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.classes_[self._positive(X).astype(np.intp)]
+
+    def accept(self, X) -> np.ndarray:
+        """Whether the filter predicts each point: ``X : (n, d)`` -> ``(n,) bool``."""
+        check_is_fitted(self, "leaf_accepted_")
+        return self.leaf_accepted_[self.partition.apply(X)]
+
+    def predict_selective(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Labels and accept mask: ``X : (n, d)`` -> ``((n,) labels, (n,) bool)``.
+
+        Labels are given for every point; the prediction stands only where the mask is True.
+        """
+        return self.predict(X), self.accept(X)
+
+
+class PrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
     """A fitted classifier that abstains in the partition's low-precision leaves.
 
     ``fit`` is the calibration step: it takes the second training set with *ground-truth* labels;
@@ -179,28 +210,3 @@ class PrecisionFilter(ClassifierMixin, BaseEstimator):
         )
         self.n_undefined_leaves_ = int(np.isnan(self.leaf_precision_).sum())
         return self
-
-    def _positive(self, X) -> np.ndarray:
-        return self.classifier.predict_proba(X)[:, 1] >= self.prediction_cutoff
-
-    def predict_proba(self, X) -> np.ndarray:
-        """The wrapped classifier's probabilities, ``(n, 2)``, for every point."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.classifier.predict_proba(X)
-
-    def predict(self, X) -> np.ndarray:
-        """Label of every point of ``X : (n, d)`` at the prediction cutoff -> ``(n,)``."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.classes_[self._positive(X).astype(np.intp)]
-
-    def accept(self, X) -> np.ndarray:
-        """Whether the filter predicts each point: ``X : (n, d)`` -> ``(n,) bool``."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.leaf_accepted_[self.partition.apply(X)]
-
-    def predict_selective(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Labels and accept mask: ``X : (n, d)`` -> ``((n,) labels, (n,) bool)``.
-
-        Labels are given for every point; the prediction stands only where the mask is True.
-        """
-        return self.predict(X), self.accept(X)

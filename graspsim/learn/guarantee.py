@@ -42,7 +42,7 @@ from scipy.stats import beta
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
-from graspsim.learn.filtering import _check_fraction
+from graspsim.learn.filtering import SelectivePrediction, _check_fraction
 
 
 def precision_lower_bound(true_positive, n_predicted, delta: float) -> np.ndarray:
@@ -63,7 +63,7 @@ def min_predictions(target: float, delta: float) -> int:
     return max(1, math.ceil(math.log(delta) / math.log(target))) if target > 0 else 1
 
 
-class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
+class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
     """A fitted classifier that predicts only in a region certified to have precision >= target.
 
     ``fit`` takes the calibration set with *ground-truth* labels; the wrapped classifier and the
@@ -176,25 +176,3 @@ class GuaranteedPrecisionFilter(ClassifierMixin, BaseEstimator):
         self.certified_bound_ = bound
         self.n_tested_ = tested
         return self
-
-    def _positive(self, X) -> np.ndarray:
-        return self.classifier.predict_proba(X)[:, 1] >= self.prediction_cutoff
-
-    def predict_proba(self, X) -> np.ndarray:
-        """The wrapped classifier's probabilities, ``(n, 2)``, for every point."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.classifier.predict_proba(X)
-
-    def predict(self, X) -> np.ndarray:
-        """Label of every point of ``X : (n, d)`` at the prediction cutoff -> ``(n,)``."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.classes_[self._positive(np.asarray(X, dtype=np.float64)).astype(np.intp)]
-
-    def accept(self, X) -> np.ndarray:
-        """Whether the filter predicts each point: ``X : (n, d)`` -> ``(n,) bool``."""
-        check_is_fitted(self, "leaf_accepted_")
-        return self.leaf_accepted_[self.partition.apply(np.asarray(X, dtype=np.float64))]
-
-    def predict_selective(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Labels and accept mask: ``X : (n, d)`` -> ``((n,) labels, (n,) bool)``."""
-        return self.predict(X), self.accept(X)

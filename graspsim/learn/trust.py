@@ -13,7 +13,8 @@ by the points it accepts as predicted successes. Per (method, classifier) record
 - ``violation_rate``: share of those splits whose realized precision is below ``target``, with
   ``violation_rate_se`` (its binomial error over the splits) and ``test_precision_se`` (the mean
   binomial error of a split's realized precision, the noise of a test third itself);
-- ``empty_splits``: splits where nothing was accepted (precision undefined);
+- ``empty_splits``: splits where nothing was accepted (precision undefined; an undefined number
+  is None in every record);
 - ``violations_per_split``: violations over all splits, an empty one counted as no violation
   (the guarantee's measure: a filter that accepts nothing promises nothing).
 """
@@ -106,11 +107,16 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                     _, accept = flt.predict_selective(X_test)
                     per[(method, name, target)].append(
                         (_score(labels, accept, truth_test, positive), len(X_test)))
-    return [{**_summary(runs, method=method, classifier=name, surrogate=surrogate,
+    return [_json_ready({**_summary(runs, method=method, classifier=name, surrogate=surrogate,
                         threshold=threshold, higher_is_success=higher_is_success,
                         target=target, delta=delta, skipped=skipped),
-             "convergence_warnings": converge_warnings[name]}
+             "convergence_warnings": converge_warnings[name]})
             for (method, name, target), runs in per.items()]
+
+
+def _json_ready(record: dict) -> dict:
+    """An undefined number (NaN) as None, so the records go to JSON as they are."""
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in record.items()}
 
 
 def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_success, target,

@@ -8,7 +8,6 @@ plots each method's realized precision against its coverage as the target varies
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from graspsim.report.figures import _new_figure, save_figure
@@ -31,8 +30,6 @@ def trust_section(grasps, config, folder: Path) -> dict:
         targets=TARGETS, delta=DELTA, n_splits=config.n_splits, seed=config.seed,
         bin_size=config.table_bin_size, classifiers=config.classifiers,
         success_threshold=config.success_threshold)
-    records = [{k: (None if isinstance(v, float) and math.isnan(v) else v)
-                for k, v in r.items()} for r in records]
     return {"records": records, "figure": risk_coverage_figure(records, folder / "trust"),
             "delta": DELTA, "table_target": TABLE_TARGET}
 
@@ -73,9 +70,6 @@ def trust_markdown(section: dict | None) -> list[str]:
     t = section["table_target"]
     rows = [r for r in section["records"] if r["target"] == t]
 
-    def f(x, d=3):
-        return "—" if x is None else f"{x:.{d}f}"
-
     lines = [
         "## Trust: promised against delivered precision", "",
         f"The thesis' filter at cutoff {t:g} promises precision {t:g} where it predicts; what it "
@@ -86,19 +80,31 @@ def trust_markdown(section: dict | None) -> list[str]:
         "promises nothing), the guarantee's measure. A test third's precision is itself a sample "
         "(its error in the last-but-one column), so a region whose true precision equals the "
         "target falls below it in about half the splits.", "",
-        "| Classifier | Method | Coverage | Precision | Violation rate (± s.e.) | "
-        "Violations per split | Test precision s.e. | Empty splits |",
-        "|:---|:---|---:|---:|---:|---:|---:|---:|",
     ]
-    for r in rows:
-        lines.append(f"| {r['classifier']} | {r['method']} | {f(r['coverage'])} | "
-                     f"{f(r['precision'])} | {f(r['violation_rate'], 2)} ± "
-                     f"{f(r['violation_rate_se'], 2)} | {f(r['violations_per_split'], 2)} | "
-                     f"{f(r['test_precision_se'])} | "
-                     f"{r['empty_splits']} / {r['n_splits']} |")
+    lines += trust_table(rows, surrogate=False)
     png = section["figure"][0]
     pdf = png.with_suffix(".pdf").name
     lines += ["", f"![Risk-coverage](figures/{png.name})", "",
               "Each method's realized precision against its coverage as the target runs over "
               f"{', '.join(f'{x:g}' for x in TARGETS)}. ([PDF](figures/{pdf}))", ""]
+    return lines
+
+
+def trust_table(records: list[dict], surrogate: bool = True) -> list[str]:
+    """Markdown table lines of trust records (``graspsim trust``'s output and the report's)."""
+    def f(x, d=3):
+        return "—" if x is None else f"{x:.{d}f}"
+
+    first = ["Surrogate"] if surrogate else []
+    lines = ["| " + " | ".join([*first, "Classifier", "Method", "Coverage", "Precision",
+                                 "Violation rate (± s.e.)", "Violations per split",
+                                 "Test precision s.e.", "Empty splits"]) + " |",
+             "|" + ":---|" * (len(first) + 2) + "---:|" * 6]
+    for r in records:
+        cells = [r["surrogate"]] if surrogate else []
+        cells += [r["classifier"], r["method"], f(r["coverage"]), f(r["precision"]),
+                  f"{f(r['violation_rate'], 2)} ± {f(r['violation_rate_se'], 2)}",
+                  f(r["violations_per_split"], 2), f(r["test_precision_se"]),
+                  f"{r['empty_splits']} / {r['n_splits']}"]
+        lines.append("| " + " | ".join(cells) + " |")
     return lines

@@ -157,6 +157,25 @@ def perturbation(rng: np.random.Generator, config: ShakeConfig) -> dict:
     }
 
 
+def _commanded_peak(config: ShakeConfig, dt: float | None, n_phases: int, phase: str,
+                    signal) -> tuple[float, float]:
+    """(peak second, peak first derivative) of ``signal(palm poses) -> (n, k)`` over the steps
+    of ``phase``, the largest over ``n_phases`` shake phases evenly spaced in [0, 2 pi)."""
+    dt = dt or config.scene.timestep
+    line = timeline(config, dt)
+    s0, s1 = line.phases[phase]
+    if s1 - s0 < 3:
+        return 0.0, 0.0
+    accel = speed = 0.0
+    for shift in np.linspace(0.0, 2.0 * np.pi, n_phases, endpoint=False):
+        phases = np.full(len(config.shake_axes) + 1, shift)
+        values = signal(palm_trajectory(np.eye(4), config, line, phases)[s0 - 1:s1 + 1])
+        rate = np.diff(values, axis=0) / dt
+        speed = max(speed, float(np.linalg.norm(rate, axis=1).max()))
+        accel = max(accel, float(np.linalg.norm(np.diff(rate, axis=0), axis=1).max() / dt))
+    return accel, speed
+
+
 def shake_peak(config: ShakeConfig, dt: float | None = None,
                n_phases: int = 24) -> tuple[float, float]:
     """(acceleration m/s^2, speed m/s): the largest the commanded palm position reaches while
@@ -166,35 +185,12 @@ def shake_peak(config: ShakeConfig, dt: float | None = None,
     of each segment, so the peak acceleration is up to three times amplitude x (2 pi f)^2
     (24.4 against 7.9 m/s^2 with the defaults).
     """
-    dt = dt or config.scene.timestep
-    line = timeline(config, dt)
-    s0, s1 = line.phases["shake"]
-    if s1 - s0 < 3:
-        return 0.0, 0.0
-    accel = speed = 0.0
-    for phase in np.linspace(0.0, 2.0 * np.pi, n_phases, endpoint=False):
-        phases = np.full(len(config.shake_axes) + 1, phase)
-        pos = palm_trajectory(np.eye(4), config, line, phases)[s0 - 1:s1 + 1, :3, 3]
-        vel = np.diff(pos, axis=0) / dt
-        speed = max(speed, float(np.linalg.norm(vel, axis=1).max()))
-        accel = max(accel, float(np.linalg.norm(np.diff(vel, axis=0), axis=1).max() / dt))
-    return accel, speed
+    return _commanded_peak(config, dt, n_phases, "shake", lambda poses: poses[:, :3, 3])
 
 
 def twist_peak(config: ShakeConfig, dt: float | None = None,
                n_phases: int = 24) -> tuple[float, float]:
     """(angular acceleration rad/s^2, angular speed rad/s): the largest the commanded twist about
     the approach axis reaches, over ``n_phases`` phases (255 and 7.7 with the defaults)."""
-    dt = dt or config.scene.timestep
-    line = timeline(config, dt)
-    t0, t1 = line.phases["twist"]
-    if t1 - t0 < 3:
-        return 0.0, 0.0
-    accel = speed = 0.0
-    for phase in np.linspace(0.0, 2.0 * np.pi, n_phases, endpoint=False):
-        phases = np.full(len(config.shake_axes) + 1, phase)
-        rot = palm_trajectory(np.eye(4), config, line, phases)[t0 - 1:t1 + 1, :3, :3]
-        omega = np.diff(np.unwrap(np.arctan2(rot[:, 1, 0], rot[:, 0, 0]))) / dt
-        speed = max(speed, float(abs(omega).max()))
-        accel = max(accel, float(abs(np.diff(omega)).max() / dt))
-    return accel, speed
+    return _commanded_peak(config, dt, n_phases, "twist", lambda poses: np.unwrap(
+        np.arctan2(poses[:, 1, 0], poses[:, 0, 0]))[:, None])
