@@ -132,18 +132,12 @@ def read_set(folder: str | os.PathLike, masses: str | os.PathLike) -> list[SetEn
 def build_set(folder: str | os.PathLike, masses: str | os.PathLike, root: Path | None = None,
               force: bool = False) -> list[tuple]:
     """Build every object of the set; (model, report) each. Every row and every mesh is checked
-    first (:func:`read_set`, then each mesh read, made one body and validated as the build
-    will), so a bad row or a bad mesh anywhere builds nothing. A failure inside a build itself
+    first (:func:`read_set`, then each mesh read, made one body and prepared once, as the build
+    uses it), so a bad row or a bad mesh anywhere builds nothing. A failure inside a build itself
     (CoACD, a full disk, Ctrl-C) leaves the objects built before it, each whole; rerunning the
     same command reuses them from the cache."""
-    from graspsim.assets.mesh_input import read_mesh, single_body
-    from graspsim.assets.objects import build_user_mesh, prepare_mesh
+    from graspsim.assets.objects import build_user_object, user_object
 
-    entries = read_set(folder, masses)
-    for e in entries:
-        mesh, _ = read_mesh(e.path)
-        mesh, _ = single_body(mesh, f"{e.name} ({e.path})")
-        prepare_mesh(mesh, f"{e.name} ({e.path})", e.scale)
-    return [build_user_mesh(e.path, e.mass, name=e.name, scale=e.scale, material=e.material,
-                            root=root, force=force)
-            for e in entries]
+    prepared = [user_object(e.path, e.mass, name=e.name, scale=e.scale, material=e.material)
+                for e in read_set(folder, masses)]
+    return [build_user_object(obj, root=root, force=force) for obj in prepared]

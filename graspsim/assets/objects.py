@@ -427,6 +427,23 @@ def build_user_mesh(path: str | os.PathLike, mass: float, name: str | None = Non
     ignored) and :func:`~graspsim.assets.mesh_input.single_body` (loose fragments dropped, two
     solids refused); mass : kg; scale : factor to metres.
     """
+    return build_user_object(user_object(path, mass, name, scale, material), root, force)
+
+
+@dataclasses.dataclass(frozen=True)
+class UserObject:
+    """A user's mesh, read, checked and prepared, ready to build: its mesh, spec and notes."""
+
+    name: str
+    mesh: trimesh.Trimesh
+    spec: ObjectSpec
+    notes: tuple[str, ...]
+
+
+def user_object(path: str | os.PathLike, mass: float, name: str | None = None,
+                scale: float = 1.0, material: str = "plastic") -> UserObject:
+    """Read and check a user's mesh file and its metadata (everything but the build itself);
+    MeshError with the fix for anything wrong."""
     path = Path(path).expanduser()
     if not path.is_file():
         raise MeshError(f"{path}: no such mesh file")
@@ -451,5 +468,11 @@ def build_user_mesh(path: str | os.PathLike, mass: float, name: str | None = Non
         description=f"user object from {path.name}",
         notes=(f"Source: {path} (scale {scale:g}).", *(f"Input: {n}." for n in notes)),
     )
-    model, report = build(name, root=root, mesh=mesh, spec=spec, force=force)
-    return model, {**report, "input_notes": notes}
+    return UserObject(name, mesh, spec, tuple(notes))
+
+
+def build_user_object(obj: UserObject, root: Path | None = None,
+                      force: bool = False) -> tuple[ObjectModel, dict]:
+    """Build (or reuse) a prepared :class:`UserObject`; (model, build report with its notes)."""
+    model, report = build(obj.name, root=root, mesh=obj.mesh, spec=obj.spec, force=force)
+    return model, {**report, "input_notes": list(obj.notes)}
