@@ -27,6 +27,7 @@ COMMAND_MODULES = (
     "graspsim.cli.verify",
     "graspsim.cli.evaluate",
     "graspsim.cli.trust",
+    "graspsim.cli.active",
     "graspsim.cli.render",
     "graspsim.cli.reproduce",
 )

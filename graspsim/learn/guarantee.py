@@ -63,6 +63,49 @@ def min_predictions(target: float, delta: float) -> int:
     return max(1, math.ceil(math.log(delta) / math.log(target))) if target > 0 else 1
 
 
+def rank_leaves(true_positive, n_predicted) -> np.ndarray:
+    """Leaves from the most to the least promising by their smoothed precision
+    ``(TP + 1) / (TP + FP + 2)``, ties broken by more positive predictions first.
+
+    ``true_positive``, ``n_predicted``: ``(n_leaves,)`` counts of the *ordering* data.
+    """
+    tp = np.asarray(true_positive, dtype=np.float64)
+    n = np.asarray(n_predicted, dtype=np.float64)
+    return np.lexsort((-n, -(tp + 1.0) / (n + 2.0)))
+
+
+def fixed_sequence_test(order, true_positive, n_predicted, target: float, delta: float,
+                        max_prefix: int | None = None) -> tuple[int, float, int]:
+    """Learn-then-Test's fixed-sequence test of the nested regions ``order[:1], order[:2], ...``.
+
+    ``true_positive``, ``n_predicted``: ``(n_leaves,)`` counts of the *testing* data, which must
+    not have chosen ``order``. Regions with fewer positive predictions than any bound could
+    certify (:func:`min_predictions`) or that add no testing prediction are skipped (label-free
+    choices); the rest are tested in order at level ``delta`` until the first whose Clopper-Pearson
+    bound is below ``target``. Only the first ``max_prefix`` leaves are considered (all by
+    default). Returns ``(accepted prefix length, its bound, regions tested)``; ``(0, 0.0, k)``
+    when nothing is certified.
+    """
+    order = np.asarray(order, dtype=np.intp)
+    if max_prefix is not None:
+        order = order[:max_prefix]
+    cum_tp = np.cumsum(np.asarray(true_positive)[order])
+    cum_n = np.cumsum(np.asarray(n_predicted)[order])
+    bounds = precision_lower_bound(cum_tp, cum_n, delta)
+    first = min_predictions(target, delta)
+    accepted_prefix, bound, tested = 0, 0.0, 0
+    for k in range(len(order)):
+        if cum_n[k] < first or (k > 0 and cum_n[k] == cum_n[k - 1]):
+            # too few predictions for any bound to reach the target, or a leaf that adds no
+            # testing prediction (the region stays the first prefix with that evidence)
+            continue
+        tested += 1
+        if bounds[k] < target:
+            break
+        accepted_prefix, bound = k + 1, float(bounds[k])
+    return accepted_prefix, bound, tested
+
+
 class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
     """A fitted classifier that predicts only in a region certified to have precision >= target.
 
@@ -154,23 +197,10 @@ class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstima
         order_rows[rng.permutation(len(X))[: int(round(self.order_fraction * len(X)))]] = True
         test_rows = ~order_rows
         tp_order, n_order = counts(order_rows)
-        smoothed = (tp_order + 1.0) / (n_order + 2.0)
-        self.leaf_order_ = np.lexsort((-n_order, -smoothed))
+        self.leaf_order_ = rank_leaves(tp_order, n_order)
         tp_test, n_test = counts(test_rows)
-        cum_tp = np.cumsum(tp_test[self.leaf_order_])
-        cum_n = np.cumsum(n_test[self.leaf_order_])
-        bounds = precision_lower_bound(cum_tp, cum_n, self.delta)
-        first = min_predictions(self.target, self.delta)
-        accepted_prefix, bound, tested = 0, 0.0, 0
-        for k in range(n_leaves):
-            if cum_n[k] < first or (k > 0 and cum_n[k] == cum_n[k - 1]):
-                # too few predictions for any bound to reach the target, or a leaf that adds no
-                # testing prediction (the region stays the first prefix with that evidence)
-                continue
-            tested += 1
-            if bounds[k] < self.target:
-                break
-            accepted_prefix, bound = k + 1, float(bounds[k])
+        accepted_prefix, bound, tested = fixed_sequence_test(
+            self.leaf_order_, tp_test, n_test, self.target, self.delta)
         self.leaf_accepted_ = np.zeros(n_leaves, dtype=bool)
         self.leaf_accepted_[self.leaf_order_[:accepted_prefix]] = True
         self.certified_bound_ = bound

@@ -1,0 +1,142 @@
+"""``graspsim active``: replay the test planner on a labelled dataset, active against random."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from graspsim.cli.evaluate import _column_list
+from graspsim.cli.trust import _fraction
+from graspsim.errors import ConfigError
+from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
+
+
+def _counts(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a whole number or comma-separated ones like 50,100,150, got {text!r}"
+        ) from None
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"budgets must be >= 1, got {text!r}")
+    return values
+
+
+def register(subparsers) -> None:
+    from graspsim.learn.active import STRATEGIES
+    from graspsim.learn.classifiers import CLASSIFIER_LABELS
+
+    parser = subparsers.add_parser(
+        "active",
+        help="where to test next: replay the test planner on a labelled dataset",
+        description=(
+            "Replay the ground-truth test planner (graspsim.learn.active) on a labelled "
+            "dataset: per repeat a seeded third of the rows is held out, the budget is spent on "
+            "the other two thirds (their truth revealed only for the grasps chosen), and the "
+            "region certified at --target with probability >= 1 - --delta is scored on the "
+            "held-out grasps. Active choice runs beside random choice with the same budget and "
+            "the same certification."
+        ),
+    )
+    parser.add_argument("dataset", metavar="DATASET", type=Path,
+                        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV")
+    parser.add_argument("--features", type=_column_list, default=None,
+                        help="comma-separated feature columns (default: the eleven metrics, "
+                        "less a metric used as the surrogate)")
+    parser.add_argument("--surrogate", default=SURROGATE_COLUMN,
+                        help=f"surrogate column (default {SURROGATE_COLUMN})")
+    parser.add_argument("--truth", default=TRUTH_COLUMN,
+                        help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="surrogate success: the column below this (default: the "
+                        "column's documented threshold, as in graspsim trust)")
+    parser.add_argument("--higher-is-success", action="store_true", default=None,
+                        help="surrogate success is the column above --threshold")
+    parser.add_argument("--budget", type=_counts, required=True,
+                        help="ground-truth tests to spend: N, or N1,N2,... for a curve")
+    parser.add_argument("--batch", type=int, default=50, help="tests per batch (default 50)")
+    parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
+    parser.add_argument("--delta", type=_fraction, default=0.1,
+                        help="allowed probability that the certified precision is below target")
+    parser.add_argument("--certify-fraction", type=_fraction, default=0.5,
+                        help="share of the budget (and of the pool) kept for certification")
+    parser.add_argument("--repeats", type=int, default=20,
+                        help="held-out thirds to replay (default 20)")
+    parser.add_argument("--classifier", choices=sorted(CLASSIFIER_LABELS), default="local_lr",
+                        help="classifier trained on the surrogate (default local_lr)")
+    parser.add_argument("--strategies", type=_column_list, default=("active", "random"),
+                        help=f"comma-separated, of {', '.join(STRATEGIES)} "
+                        "(default active,random)")
+    parser.add_argument("--bin-size", type=int, default=30, help="kd-tree leaf size (default 30)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="folder for active.json and active.md")
+    parser.add_argument("--json", action="store_true",
+                        help="print {\"results\": [...], \"ratios\": [...]} only")
+    parser.set_defaults(func=run)
+
+
+def active_table(records: list[dict], ratios: list[dict]) -> list[str]:
+    """Markdown lines: one row per (strategy, budget), then the coverage ratios."""
+    def num(value, digits=3):
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    lines = ["| strategy | budget | spent | coverage | precision | violation rate (se) | "
+             "violations per repeat | empty |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in records:
+        lines.append(f"| {r['strategy']} | {r['budget']} | {num(r['spent'], 1)} | "
+                     f"{num(r['coverage'])} | {num(r['precision'])} | "
+                     f"{num(r['violation_rate'], 2)} ({num(r['violation_rate_se'], 2)}) | "
+                     f"{num(r['violations_per_split'], 2)} | {r['empty_splits']}/"
+                     f"{r['n_splits']} |")
+    if ratios:
+        lines += ["", "| budget | coverage ratio | 5-95% (paired bootstrap over repeats) |",
+                  "|---:|---:|---|"]
+        for q in ratios:
+            lines.append(f"| {q['budget']} | {num(q['ratio'], 2)} ({q['numerator']} / "
+                         f"{q['denominator']}) | {num(q['ratio_p05'], 2)}-"
+                         f"{num(q['ratio_p95'], 2)} |")
+    return lines
+
+
+def run(args: argparse.Namespace) -> int:
+    from graspsim.learn.active import STRATEGIES
+    from graspsim.learn.active_replay import coverage_ratio, replay_records
+    from graspsim.learn.dataset import read_grasps
+    from graspsim.learn.surrogates import surrogate
+
+    unknown = [s for s in args.strategies if s not in STRATEGIES]
+    if unknown:
+        raise ConfigError(f"--strategies: unknown {unknown}; choose from {list(STRATEGIES)}")
+    if args.repeats < 1 or args.batch < 1 or args.bin_size < 2:
+        raise ConfigError("--repeats and --batch must be >= 1 and --bin-size >= 2")
+    defined = surrogate(args.surrogate, args.threshold, args.higher_is_success)
+    features = args.features or tuple(n for n in METRIC_NAMES if n != args.surrogate)
+    grasps = read_grasps(args.dataset, features=features, surrogate=args.surrogate,
+                         truth=args.truth)
+    records = replay_records(
+        grasps, surrogate=args.surrogate, threshold=defined.threshold,
+        higher_is_success=defined.higher_is_success, target=args.target, delta=args.delta,
+        classifier=args.classifier, budgets=args.budget, batch_size=args.batch,
+        repeats=args.repeats, seed=args.seed, bin_size=args.bin_size,
+        certify_fraction=args.certify_fraction, strategies=args.strategies)
+    others = [s for s in args.strategies if s != "active"]
+    ratios = ([coverage_ratio(records, b, "active", s, seed=args.seed)
+               for s in others for b in args.budget] if "active" in args.strategies else [])
+    document = {"results": records, "ratios": ratios}
+    table = "\n".join(active_table(records, ratios)) + "\n"
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        for name, text in (("active.json", json.dumps(document, indent=1)),
+                           ("active.md", table)):
+            with tempfile.NamedTemporaryFile("w", dir=args.out, delete=False) as handle:
+                handle.write(text)
+            os.replace(handle.name, args.out / name)
+    if args.json:
+        print(json.dumps(document))
+    else:
+        print(table, end="")
+    return 0

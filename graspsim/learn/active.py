@@ -1,0 +1,287 @@
+"""Where to test next: spend ground-truth tests where they enlarge the certified region.
+
+Every grasp of a *pool* has features and a cheap surrogate label; the ground truth (shake trials,
+or physical tests) is expensive and a ``budget`` of tests is to be spent. A classifier trained on
+the surrogate labels of the whole pool predicts success, a kd-tree partitions the pool, and, as
+in :class:`~graspsim.learn.guarantee.GuaranteedPrecisionFilter`, the certified region is a
+prefix of a ranking of the leaves whose pooled precision (true successes among the predicted
+successes it accepts) has a one-sided Clopper-Pearson lower bound >= ``target`` at level
+``delta``. :class:`TestPlanner` chooses the grasps to test in two stages:
+
+1. **Exploration** (the first ``1 - certify_fraction`` of the budget, in batches of
+   ``batch_size``). Its tests only *rank* the leaves, so they may be chosen any way at all:
+   ``"active"`` tests predicted successes in the leaves whose membership of the region is most
+   uncertain, weighted by the coverage they hold: leaf ``l`` scores ``w_l q_l (1 - q_l)``, where
+   ``w_l`` is its number of predicted successes in the pool and ``q_l = P(p_l >= target)`` under
+   a Beta(1 + TP, 1 + FP) posterior of its precision (a point chosen in a batch counts as an
+   expected half-observation, so a batch spreads over leaves). The ranking is refitted after each
+   batch; within a leaf the grasp is drawn uniformly.
+2. **Certification** (the rest of the budget, drawn at once and handed out in batches). The
+   leaves are ranked by the exploration tests (smoothed precision, as the guaranteed filter
+   ranks them); ``"active"`` then picks the candidate region ``S_K`` (a prefix) that maximises
+   the expected certified coverage ``W_K P(pass_K)`` under the exploration estimate of its pooled
+   precision, and draws the certification tests *at random inside it*: a leaf with probability
+   proportional to its predicted successes ``w_l`` (the pool's label-free estimate of the
+   region's make-up), then a grasp uniformly among that leaf's untested predicted successes. The
+   fixed-sequence test of the guaranteed filter runs on these tests over the prefixes of
+   ``S_K``. Tests that ``S_K`` has no room for stay unspent (reported).
+
+Why the certificate holds: the certification tests are chosen without looking at any
+certification label, and they are (approximately, see below) a random sample of the region's
+predicted successes, which is what the Clopper-Pearson bound assumes; a uniform sample of
+``S_K`` restricted to one of its prefixes is a uniform sample of that prefix, so the nested
+tests stay valid. The exploration tests, which are *not* a random sample, never enter a bound:
+this is the "certify on a randomly drawn part" design, with the random part drawn inside the
+region the chosen part found. Assumptions: the pool is a random sample of the grasps the
+certificate speaks for (its leaf shares stand for theirs); a leaf whose untested grasps run out
+during the draw drops out and the others are renormalised (an approximation when the region is
+small against the certification budget).
+
+Baselines, with the same budget, the same two stages and the same certification:
+``"random"`` draws every test uniformly from the untested pool; ``"random_positive"`` draws
+uniformly from the untested predicted successes (the obvious improvement a user makes by hand).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+
+import numpy as np
+from scipy.stats import beta, binom
+
+from graspsim.learn.guarantee import (
+    fixed_sequence_test,
+    min_predictions,
+    precision_lower_bound,
+    rank_leaves,
+)
+
+STRATEGIES: tuple[str, ...] = ("active", "random", "random_positive")
+ROLES: tuple[str, ...] = ("explore", "certify")
+
+
+@dataclasses.dataclass(frozen=True)
+class Certificate:
+    """The region a planner's tests certify: ``leaf_accepted`` (n_leaves,) bool, its lower
+    bound (0.0 when nothing is certified), the leaf ranking and the candidate prefix length."""
+
+    leaf_accepted: np.ndarray
+    bound: float
+    leaf_order: np.ndarray
+    candidate_leaves: int
+
+    def accept(self, leaves, predicted) -> np.ndarray:
+        """Accepted as trusted successes: predicted success in a certified leaf, (n,) bool."""
+        return np.asarray(predicted, dtype=bool) & self.leaf_accepted[np.asarray(leaves)]
+
+
+def passing_count(n: int, target: float, delta: float) -> int:
+    """Fewest true successes among ``n`` tested predicted successes whose bound reaches
+    ``target`` (``n + 1`` when none does)."""
+    if n < min_predictions(target, delta):
+        return n + 1
+    ks = np.arange(n + 1)
+    ok = precision_lower_bound(ks, np.full(n + 1, n), delta) >= target
+    return int(ks[ok][0]) if ok.any() else n + 1
+
+
+class TestPlanner:
+    """Chooses the next grasps of a pool to test (see the module docstring).
+
+    Parameters
+    ----------
+    leaves : (n,) int
+        kd-tree leaf of each pool grasp.
+    predicted : (n,) bool
+        The classifier (trained on the surrogate) predicts success.
+    budget : int
+        Tests to spend.
+    n_leaves : int, default ``leaves.max() + 1``
+    target, delta : float in (0, 1)
+    batch_size : int
+        Tests per batch (exploration refits after each).
+    certify_fraction : float in (0, 1)
+        Share of the budget kept for certification.
+    strategy : one of :data:`STRATEGIES`
+    random_state : int or sequence of int
+    """
+
+    __test__ = False  # not a pytest class, despite its name
+
+    def __init__(self, leaves, predicted, *, budget: int, n_leaves: int | None = None,
+                 target: float = 0.9, delta: float = 0.1, batch_size: int = 50,
+                 certify_fraction: float = 0.5, strategy: str = "active", random_state=0):
+        self.leaves = np.asarray(leaves, dtype=np.intp)
+        self.predicted = np.asarray(predicted, dtype=bool)
+        if self.leaves.ndim != 1 or self.leaves.shape != self.predicted.shape:
+            raise ValueError("leaves and predicted must be 1-D arrays of one length")
+        self.n_leaves = int(self.leaves.max()) + 1 if n_leaves is None else int(n_leaves)
+        if strategy not in STRATEGIES:
+            raise ValueError(f"unknown strategy {strategy!r}; choose from {list(STRATEGIES)}")
+        for name, value in (("target", target), ("delta", delta),
+                            ("certify_fraction", certify_fraction)):
+            if not isinstance(value, numbers.Real) or not 0.0 < float(value) < 1.0:
+                raise ValueError(f"{name} must be a number strictly between 0 and 1, "
+                                 f"got {value!r}")
+        for name, value in (("budget", budget), ("batch_size", batch_size)):
+            if not isinstance(value, numbers.Integral) or value < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+        self.budget, self.batch_size, self.strategy = int(budget), int(batch_size), strategy
+        self.target, self.delta = float(target), float(delta)
+        self.n_certify = int(round(certify_fraction * self.budget))
+        self.n_explore = self.budget - self.n_certify
+        self.rng = np.random.default_rng(random_state)
+        self.weight = np.bincount(self.leaves[self.predicted], minlength=self.n_leaves)
+        # a label-free, seeded split of the pool: exploration never uses up the grasps that
+        # certification draws from, and those stay a random part of the pool
+        self.certify_part = np.zeros(len(self.leaves), dtype=bool)
+        self.certify_part[self.rng.permutation(len(self.leaves))[
+            : int(round(certify_fraction * len(self.leaves)))]] = True
+        self.truth = np.full(len(self.leaves), -1, dtype=np.int8)  # -1 untested, else 0/1
+        self.role = np.full(len(self.leaves), "", dtype=object)
+        self._certify_queue: np.ndarray | None = None
+        self._handed = 0
+        self.candidate_leaves = 0
+
+    # -- the loop -----------------------------------------------------------------------------
+
+    @property
+    def tested(self) -> np.ndarray:
+        return self.truth >= 0
+
+    def next_batch(self) -> tuple[np.ndarray, str]:
+        """``(pool indices, role)`` of the next batch; an empty array when the plan is done.
+        Exploration batches need :meth:`record` before the next one is asked for."""
+        if self._certify_queue is None:
+            explored = int((self.role == "explore").sum())
+            if explored < self.n_explore:
+                if ((self.role == "explore") & ~self.tested).any():
+                    raise RuntimeError("record the last exploration batch before asking for more")
+                picks = self._explore(min(self.batch_size, self.n_explore - explored))
+                if len(picks):
+                    self.role[picks] = "explore"
+                    return picks, "explore"
+            self._certify_queue = self._certification_draw()
+            self.role[self._certify_queue] = "certify"
+        batch = self._certify_queue[self._handed:self._handed + self.batch_size]
+        self._handed += len(batch)
+        return batch, "certify"
+
+    def record(self, indices, truth) -> None:
+        """Ground truth (bool) of tested pool grasps ``indices``."""
+        indices = np.asarray(indices, dtype=np.intp)
+        truth = np.asarray(truth, dtype=bool)
+        if indices.shape != truth.shape:
+            raise ValueError("one truth value per index")
+        if (self.role[indices] == "").any():
+            raise ValueError("a recorded grasp was not proposed by this planner")
+        self.truth[indices] = truth.astype(np.int8)
+
+    def run(self, truth_of) -> Certificate:
+        """Run the plan to its end with ``truth_of(indices) -> (m,) bool`` and certify."""
+        while True:
+            batch, _ = self.next_batch()
+            if not len(batch):
+                return self.certify()
+            self.record(batch, truth_of(batch))
+
+    @property
+    def spent(self) -> int:
+        return int(self.tested.sum())
+
+    # -- counts, ranking and the certificate --------------------------------------------------
+
+    def _counts(self, role: str) -> tuple[np.ndarray, np.ndarray]:
+        rows = self.tested & (self.role == role) & self.predicted
+        tp = np.bincount(self.leaves[rows & (self.truth == 1)], minlength=self.n_leaves)
+        n = np.bincount(self.leaves[rows], minlength=self.n_leaves)
+        return tp, n
+
+    def ranking(self) -> np.ndarray:
+        """Leaves, most promising first, by the exploration tests."""
+        return rank_leaves(*self._counts("explore"))
+
+    def certify(self) -> Certificate:
+        """The certified region from the certification tests recorded so far."""
+        order = self.ranking() if self._certify_queue is None else self._order
+        tp, n = self._counts("certify")
+        max_prefix = self.candidate_leaves if self.strategy == "active" else None
+        prefix, bound, _ = fixed_sequence_test(order, tp, n, self.target, self.delta,
+                                               max_prefix=max_prefix)
+        accepted = np.zeros(self.n_leaves, dtype=bool)
+        accepted[order[:prefix]] = True
+        return Certificate(accepted, bound, order, self.candidate_leaves)
+
+    # -- choosing ---------------------------------------------------------------------------
+
+    def _free(self, role: str) -> np.ndarray:
+        """Untested grasps of the part of the pool that ``role`` draws from, (n,) bool."""
+        return (self.role == "") & (self.certify_part == (role == "certify"))
+
+    def _untested(self, role: str, positives_only: bool) -> np.ndarray:
+        free = self._free(role)
+        return np.flatnonzero(free & self.predicted if positives_only else free)
+
+    def _explore(self, size: int) -> np.ndarray:
+        if self.strategy != "active":
+            return self._uniform(size, "explore", self.strategy == "random_positive")
+        tp, n = (c.astype(np.float64) for c in self._counts("explore"))
+        left = np.bincount(self.leaves[self._untested("explore", True)], minlength=self.n_leaves)
+        picks = []
+        for _ in range(size):
+            q = beta.sf(self.target, tp + 1.0, n - tp + 1.0)
+            score = np.where(left > 0, self.weight * q * (1.0 - q), -1.0)
+            if score.max() < 0:
+                break
+            leaf = int(self.rng.choice(np.flatnonzero(score == score.max())))
+            picks.append(self._draw_in_leaf(leaf, picks, "explore"))
+            left[leaf] -= 1
+            tp[leaf] += 0.5 * (tp[leaf] + 1.0) / (n[leaf] + 2.0)  # an expected half-observation
+            n[leaf] += 0.5
+        return np.asarray(picks, dtype=np.intp)
+
+    def _draw_in_leaf(self, leaf: int, taken, role: str) -> int:
+        rows = np.setdiff1d(np.flatnonzero(self._free(role) & self.predicted
+                                           & (self.leaves == leaf)), taken)
+        return int(self.rng.choice(rows))
+
+    def _uniform(self, size: int, role: str, positives_only: bool) -> np.ndarray:
+        rows = self._untested(role, positives_only)
+        return self.rng.permutation(rows)[:size].astype(np.intp)
+
+    def _certification_draw(self) -> np.ndarray:
+        self._order = self.ranking()
+        if self.strategy != "active":
+            self.candidate_leaves = self.n_leaves
+            return self._uniform(self.n_certify, "certify", self.strategy == "random_positive")
+        self.candidate_leaves = self._candidate_prefix(self._order)
+        region = self._order[:self.candidate_leaves]
+        left = np.bincount(self.leaves[self._untested("certify", True)],
+                           minlength=self.n_leaves)
+        picks: list[int] = []
+        while len(picks) < self.n_certify:
+            open_leaves = region[left[region] > 0]
+            if not len(open_leaves):
+                break  # the region has no untested grasp left: the rest stays unspent
+            p = self.weight[open_leaves] / self.weight[open_leaves].sum()
+            leaf = int(self.rng.choice(open_leaves, p=p))
+            picks.append(self._draw_in_leaf(leaf, picks, "certify"))
+            left[leaf] -= 1
+        return np.asarray(picks, dtype=np.intp)
+
+    def _candidate_prefix(self, order: np.ndarray) -> int:
+        """Prefix length maximising the expected certified coverage ``W_K P(pass_K)``."""
+        tp, n = self._counts("explore")
+        left = np.bincount(self.leaves[self._untested("certify", True)], minlength=self.n_leaves)
+        cum_w = np.cumsum(self.weight[order])
+        cum_p = (np.cumsum(tp[order]) + 1.0) / (np.cumsum(n[order]) + 2.0)
+        cum_left = np.cumsum(left[order])
+        best, best_value = 1, -1.0
+        for k in range(len(order)):
+            draws = int(min(self.n_certify, cum_left[k]))
+            need = passing_count(draws, self.target, self.delta)
+            value = cum_w[k] * (binom.sf(need - 1, draws, cum_p[k]) if need <= draws else 0.0)
+            if value > best_value + 1e-12:
+                best, best_value = k + 1, value
+        return best
