@@ -21,7 +21,8 @@ from graspsim.report.reproduce import (
 )
 
 FIGURES = ("figure_3_3_energy", "success_rates", "figure_4_1_contours", "figure_4_2_grasps",
-           "figure_4_3_precision", "fidelity_base_rates", "fidelity_gallery", "trust")
+           "figure_4_3_precision", "fidelity_base_rates", "fidelity_gallery", "trust",
+           "active")
 TABLES = ("table_4_1", "table_a_1", "tpr_at_fpr", "table_4_1_vs_thesis", "table_a_1_vs_thesis")
 
 
@@ -138,6 +139,12 @@ def test_reproduce_quick_end_to_end(tmp_path, capsys):
     for r in trust["results"]:
         assert r["n_splits"] + r["skipped_splits"] == 10 and 0.0 <= r["coverage"] <= 1.0
     assert "## Trust: promised against delivered precision" in report
+    active = trust["active"]
+    assert {r["strategy"] for r in active["records"]} == {"active", "random", "random_positive"}
+    for r in active["records"]:
+        assert 0 < r["spent"] <= r["budget"] and 0.0 <= r["coverage"] <= 1.0
+    assert {q["denominator"] for q in active["ratios"]} == {"random", "random_positive"}
+    assert "### Where to test next" in report
 
     # Again into the same folder: the dataset is reused, the outputs replaced.
     assert main(["reproduce", "--quick", "--quiet", "--workers", "2", "--out", str(out)]) == 0

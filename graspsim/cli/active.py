@@ -9,9 +9,9 @@ import tempfile
 from pathlib import Path
 
 from graspsim.cli.evaluate import _column_list
-from graspsim.cli.trust import _fraction
+from graspsim.cli.trust import _fraction, add_surrogate_arguments
 from graspsim.errors import ConfigError
-from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
+from graspsim.schema import METRIC_NAMES
 
 
 def _counts(text: str) -> tuple[int, ...]:
@@ -42,26 +42,10 @@ def register(subparsers) -> None:
             "the same certification."
         ),
     )
-    parser.add_argument("dataset", metavar="DATASET", type=Path,
-                        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV")
-    parser.add_argument("--features", type=_column_list, default=None,
-                        help="comma-separated feature columns (default: the eleven metrics, "
-                        "less a metric used as the surrogate)")
-    parser.add_argument("--surrogate", default=SURROGATE_COLUMN,
-                        help=f"surrogate column (default {SURROGATE_COLUMN})")
-    parser.add_argument("--truth", default=TRUTH_COLUMN,
-                        help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
-    parser.add_argument("--threshold", type=float, default=None,
-                        help="surrogate success: the column below this (default: the "
-                        "column's documented threshold, as in graspsim trust)")
-    parser.add_argument("--higher-is-success", action="store_true", default=None,
-                        help="surrogate success is the column above --threshold")
+    add_surrogate_arguments(parser, multiple=False)
     parser.add_argument("--budget", type=_counts, required=True,
                         help="ground-truth tests to spend: N, or N1,N2,... for a curve")
     parser.add_argument("--batch", type=int, default=50, help="tests per batch (default 50)")
-    parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
-    parser.add_argument("--delta", type=_fraction, default=0.1,
-                        help="allowed probability that the certified precision is below target")
     parser.add_argument("--certify-fraction", type=_fraction, default=0.5,
                         help="share of the budget (and of the pool) kept for certification")
     parser.add_argument("--repeats", type=int, default=20,
@@ -79,34 +63,12 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def active_table(records: list[dict], ratios: list[dict]) -> list[str]:
-    """Markdown lines: one row per (strategy, budget), then the coverage ratios."""
-    def num(value, digits=3):
-        return "-" if value is None else f"{value:.{digits}f}"
-
-    lines = ["| strategy | budget | spent | coverage | precision | violation rate (se) | "
-             "violations per repeat | empty |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in records:
-        lines.append(f"| {r['strategy']} | {r['budget']} | {num(r['spent'], 1)} | "
-                     f"{num(r['coverage'])} | {num(r['precision'])} | "
-                     f"{num(r['violation_rate'], 2)} ({num(r['violation_rate_se'], 2)}) | "
-                     f"{num(r['violations_per_split'], 2)} | {r['empty_splits']}/"
-                     f"{r['n_splits']} |")
-    if ratios:
-        lines += ["", "| budget | coverage ratio | 5-95% (paired bootstrap over repeats) |",
-                  "|---:|---:|---|"]
-        for q in ratios:
-            lines.append(f"| {q['budget']} | {num(q['ratio'], 2)} ({q['numerator']} / "
-                         f"{q['denominator']}) | {num(q['ratio_p05'], 2)}-"
-                         f"{num(q['ratio_p95'], 2)} |")
-    return lines
-
-
 def run(args: argparse.Namespace) -> int:
     from graspsim.learn.active import STRATEGIES
     from graspsim.learn.active_replay import coverage_ratio, replay_records
     from graspsim.learn.dataset import read_grasps
     from graspsim.learn.surrogates import surrogate
+    from graspsim.report.trust import active_table
 
     unknown = [s for s in args.strategies if s not in STRATEGIES]
     if unknown:

@@ -23,6 +23,37 @@ def _fraction(text: str) -> float:
     return value
 
 
+def add_surrogate_arguments(parser: argparse.ArgumentParser, multiple: bool) -> None:
+    """``DATASET [--features] [--surrogate] [--truth] [--threshold] [--higher-is-success]
+    [--target] [--delta]``, shared by ``trust`` and ``active`` (``multiple``: a comma-separated
+    list of surrogate columns, else one)."""
+    parser.add_argument("dataset", metavar="DATASET", type=Path,
+                        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV")
+    parser.add_argument("--features", type=_column_list, default=None,
+                        help="comma-separated feature columns (default: the eleven metrics, "
+                        "less a metric used as the surrogate)")
+    if multiple:
+        parser.add_argument("--surrogate", type=_column_list, default=(SURROGATE_COLUMN,),
+                            help="surrogate column(s), comma-separated (default "
+                            f"{SURROGATE_COLUMN})")
+    else:
+        parser.add_argument("--surrogate", default=SURROGATE_COLUMN,
+                            help=f"surrogate column (default {SURROGATE_COLUMN})")
+    parser.add_argument("--truth", default=TRUTH_COLUMN,
+                        help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="surrogate success: the column below this; default: each "
+                        "column's documented threshold (graspsim.learn.surrogates: "
+                        "energy_contact 30, the thesis' table setting; force closure for the "
+                        "quality energies, epsilon and wrench_volume)")
+    parser.add_argument("--higher-is-success", action="store_true", default=None,
+                        help="surrogate success is the column above --threshold (default: "
+                        "each column's documented direction)")
+    parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
+    parser.add_argument("--delta", type=_fraction, default=0.1,
+                        help="allowed probability that the certified precision is below target")
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "trust",
@@ -38,26 +69,7 @@ def register(subparsers) -> None:
             "realized precision and the violation rate of each."
         ),
     )
-    parser.add_argument("dataset", metavar="DATASET", type=Path,
-                        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV")
-    parser.add_argument("--features", type=_column_list, default=None,
-                        help="comma-separated feature columns (default: the eleven metrics, "
-                        "less a metric used as the surrogate)")
-    parser.add_argument("--surrogate", type=_column_list, default=(SURROGATE_COLUMN,),
-                        help=f"surrogate column(s), comma-separated (default {SURROGATE_COLUMN})")
-    parser.add_argument("--truth", default=TRUTH_COLUMN,
-                        help=f"ground-truth success-rate column (default {TRUTH_COLUMN})")
-    parser.add_argument("--threshold", type=float, default=None,
-                        help="surrogate success: the column below this; default: each "
-                        "column's documented threshold (graspsim.learn.surrogates: "
-                        "energy_contact 30, the thesis' table setting; force closure for the "
-                        "quality energies, epsilon and wrench_volume)")
-    parser.add_argument("--higher-is-success", action="store_true", default=None,
-                        help="surrogate success is the column above --threshold (default: "
-                        "each column's documented direction)")
-    parser.add_argument("--target", type=_fraction, default=0.9, help="precision to certify")
-    parser.add_argument("--delta", type=_fraction, default=0.1,
-                        help="allowed probability that the certified precision is below target")
+    add_surrogate_arguments(parser, multiple=True)
     parser.add_argument("--splits", type=int, default=100, help="random splits (default 100)")
     parser.add_argument("--bin-size", type=int, default=30, help="kd-tree leaf size (default 30)")
     parser.add_argument("--seed", type=int, default=0)

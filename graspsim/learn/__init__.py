@@ -3,6 +3,14 @@
 Imports no MuJoCo: it reads any labelled table (features, surrogate energy, ground truth).
 """
 
+from graspsim.learn.active import (
+    Certificate,
+    TestPlanner,
+)
+from graspsim.learn.active_replay import (
+    coverage_ratio,
+    replay_records,
+)
 from graspsim.learn.classifiers import (
     CLASSIFIER_LABELS,
     GlobalGPClassifier,
@@ -66,6 +74,10 @@ from graspsim.learn.tables import (
 )
 
 __all__ = [
+    "Certificate",
+    "TestPlanner",
+    "coverage_ratio",
+    "replay_records",
     "CLASSIFIER_LABELS",
     "UNDEFINED_PRECISION_POLICIES",
     "DatasetError",

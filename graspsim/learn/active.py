@@ -6,10 +6,14 @@ the surrogate labels of the whole pool predicts success, a kd-tree partitions th
 in :class:`~graspsim.learn.guarantee.GuaranteedPrecisionFilter`, the certified region is a
 prefix of a ranking of the leaves whose pooled precision (true successes among the predicted
 successes it accepts) has a one-sided Clopper-Pearson lower bound >= ``target`` at level
-``delta``. :class:`TestPlanner` chooses the grasps to test in two stages:
+``delta``. The pool is split once, seeded and without looking at any label, into an exploration
+part and a certification part (``certify_fraction`` of it), so that exploration never uses up
+the grasps certification draws from. :class:`TestPlanner` chooses the grasps to test in two
+stages:
 
 1. **Exploration** (the first ``1 - certify_fraction`` of the budget, in batches of
-   ``batch_size``). Its tests only *rank* the leaves, so they may be chosen any way at all:
+   ``batch_size``, from the exploration part). Its tests only *rank* the leaves, so they may
+   be chosen any way at all:
    ``"active"`` tests predicted successes in the leaves whose membership of the region is most
    uncertain, weighted by the coverage they hold: leaf ``l`` scores ``w_l q_l (1 - q_l)``, where
    ``w_l`` is its number of predicted successes in the pool and ``q_l = P(p_l >= target)`` under
@@ -20,9 +24,10 @@ successes it accepts) has a one-sided Clopper-Pearson lower bound >= ``target`` 
    leaves are ranked by the exploration tests (smoothed precision, as the guaranteed filter
    ranks them); ``"active"`` then picks the candidate region ``S_K`` (a prefix) that maximises
    the expected certified coverage ``W_K P(pass_K)`` under the exploration estimate of its pooled
-   precision, and draws the certification tests *at random inside it*: a leaf with probability
-   proportional to its predicted successes ``w_l`` (the pool's label-free estimate of the
-   region's make-up), then a grasp uniformly among that leaf's untested predicted successes. The
+   precision, and draws the certification tests *at random inside it* (from the certification
+   part): a leaf with probability proportional to its predicted successes ``w_l`` (the pool's
+   label-free estimate of the region's make-up), then a grasp uniformly among that leaf's
+   untested predicted successes. The
    fixed-sequence test of the guaranteed filter runs on these tests over the prefixes of
    ``S_K``. Tests that ``S_K`` has no room for stay unspent (reported).
 
@@ -102,7 +107,9 @@ class TestPlanner:
     batch_size : int
         Tests per batch (exploration refits after each).
     certify_fraction : float in (0, 1)
-        Share of the budget kept for certification.
+        Share of the budget kept for certification, and share of the pool (a seeded,
+        label-free split, ``certify_part``) that certification draws from; exploration draws
+        from the rest, so it never uses up the grasps certification needs.
     strategy : one of :data:`STRATEGIES`
     random_state : int or sequence of int
     """

@@ -107,8 +107,11 @@ def coverage_ratio(records: list[dict], budget: int, numerator: str = "active",
     by = {(r["strategy"], r["budget"]): r for r in records}
     a = np.asarray(by[(numerator, budget)]["coverage_by_repeat"], dtype=np.float64)
     b = np.asarray(by[(denominator, budget)]["coverage_by_repeat"], dtype=np.float64)
-    if len(a) != len(b) or not len(a):
+    if len(a) != len(b):
         raise ValueError("the strategies were not replayed on the same repeats")
+    if not len(a):  # every repeat skipped (one surrogate class in the pool)
+        return {"budget": budget, "numerator": numerator, "denominator": denominator,
+                "ratio": None, "ratio_p05": None, "ratio_p95": None, "repeats": 0}
     rng = np.random.default_rng(seed)
     draws = rng.integers(0, len(a), size=(n_boot, len(a)))
     num, den = a[draws].mean(axis=1), b[draws].mean(axis=1)

@@ -11,7 +11,8 @@
 5. *fidelity*: ``graspsim validate`` with the dataset's shake settings, base rates beside the
    anchors, success by skewness band, a seeded gallery (:mod:`graspsim.report.fidelity`);
 6. *trust*: the thesis filter's promised against delivered precision beside the guaranteed
-   filter, at targets 0.8-0.95, and the risk-coverage figure (:mod:`graspsim.report.trust`);
+   filter, at targets 0.8-0.95, the risk-coverage figure, and the test planner replayed
+   (certified coverage against tests spent, active against random; :mod:`graspsim.report.trust`);
 7. *report*: Tables 4.1 and A.1 (ours, and beside the thesis'), the findings, ``report.md``.
 
 Output layout (see the README's "Reproducing the thesis")::
@@ -19,7 +20,7 @@ Output layout (see the README's "Reproducing the thesis")::
     DIR/dataset/        graspsim generate's dataset (manifest, shards, journal)
     DIR/figures/        figure_3_3_energy, success_rates, figure_4_1_contours,
                         figure_4_2_grasps, figure_4_3_precision, fidelity_base_rates,
-                        fidelity_gallery, trust (.png and .pdf each)
+                        fidelity_gallery, trust, active (.png and .pdf each)
     DIR/tables/         table_4_1, table_a_1, tpr_at_fpr, table_4_1_vs_thesis,
                         table_a_1_vs_thesis (.md, .csv, .json each)
     DIR/experiment/     graspsim evaluate's output (every record, run.json)
@@ -356,10 +357,12 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
         log.done(f"validation {'passed' if fidelity['validation'].passed else 'FAILED'}; base "
                  f"rate {fidelity['summary']['overall']['base_rate']:.1%}")
         log.stage("trust", "the thesis filter's promised vs delivered precision, guaranteed "
-                  "filter, risk-coverage")
+                  "filter, risk-coverage, where to test next")
         trust = trust_section(grasps, result.config, staging / "figures")
         (staging / "trust.json").write_text(json.dumps(json_ready(
-            {"delta": trust["delta"], "results": trust["records"]}), indent=2) + "\n")
+            {"delta": trust["delta"], "results": trust["records"],
+             "active": {k: trust["active"][k] for k in ("classifier", "repeats", "records",
+                                                        "ratios")}}), indent=2) + "\n")
         log.done()
         log.stage("report", "tables, findings, report.md")
         tables = _write_tables(staging / "tables", result)

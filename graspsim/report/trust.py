@@ -16,6 +16,14 @@ from graspsim.report.figures import _new_figure, save_figure
 TARGETS = (0.8, 0.85, 0.9, 0.95)
 TABLE_TARGET = 0.9
 DELTA = 0.1
+#: Where to test next: budgets of the replayed test planner (graspsim.learn.active), its
+#: classifier and repeats (held-out thirds).
+ACTIVE_BUDGETS = (50, 100, 150, 200, 250)
+ACTIVE_CLASSIFIER = "local_lr"
+ACTIVE_REPEATS = 50
+ACTIVE_STRATEGIES = ("active", "random", "random_positive")
+_ACTIVE_STYLE = {"active": ("tab:blue", "s"), "random": ("k", "x"),
+                 "random_positive": ("tab:orange", "o")}
 _STYLE = {"none": ("k", "x"), "thesis": ("tab:orange", "o"),
           "thesis_abstain": ("tab:green", "^"), "guaranteed": ("tab:blue", "s")}
 
@@ -31,7 +39,53 @@ def trust_section(grasps, config, folder: Path) -> dict:
         bin_size=config.table_bin_size, classifiers=config.classifiers,
         success_threshold=config.success_threshold)
     return {"records": records, "figure": risk_coverage_figure(records, folder / "trust"),
-            "delta": DELTA, "table_target": TABLE_TARGET}
+            "delta": DELTA, "table_target": TABLE_TARGET,
+            "active": active_section(grasps, config, folder)}
+
+
+def active_section(grasps, config, folder: Path) -> dict:
+    """The test planner replayed on the dataset at :data:`ACTIVE_BUDGETS` (target 0.9, delta
+    0.1, the table's bin size and energy threshold): records, coverage ratios, and the figure of
+    certified coverage against tests spent."""
+    from graspsim.learn.active_replay import coverage_ratio, replay_records
+
+    budgets = tuple(b for b in ACTIVE_BUDGETS if b < 2 * grasps.n_rows // 3) or (
+        max(1, grasps.n_rows // 3),)
+    records = replay_records(
+        grasps, surrogate=grasps.surrogate_column, threshold=config.table_energy_threshold,
+        target=TABLE_TARGET, delta=DELTA, classifier=ACTIVE_CLASSIFIER, budgets=budgets,
+        repeats=ACTIVE_REPEATS, seed=config.seed, bin_size=config.table_bin_size,
+        strategies=ACTIVE_STRATEGIES, success_threshold=config.success_threshold)
+    ratios = [coverage_ratio(records, b, "active", other, seed=config.seed)
+              for other in ACTIVE_STRATEGIES[1:] for b in budgets]
+    return {"records": records, "ratios": ratios, "classifier": ACTIVE_CLASSIFIER,
+            "repeats": ACTIVE_REPEATS, "figure": active_figure(records, folder / "active")}
+
+
+def active_figure(records: list[dict], stem: Path) -> list[Path]:
+    """Certified coverage of held-out grasps against the tests spent, one line per strategy
+    (bars: the standard error of the mean over repeats)."""
+    import numpy as np
+
+    fig = _new_figure(5.0, 3.6)
+    ax = fig.add_subplot(1, 1, 1)
+    for strategy, (colour, marker) in _ACTIVE_STYLE.items():
+        rows = sorted((r for r in records if r["strategy"] == strategy),
+                      key=lambda r: r["budget"])
+        if not rows:
+            continue
+        se = [np.std(r["coverage_by_repeat"], ddof=1) / np.sqrt(len(r["coverage_by_repeat"]))
+              if len(r["coverage_by_repeat"]) > 1 else 0.0 for r in rows]
+        ax.errorbar([r["budget"] for r in rows], [r["coverage"] for r in rows], yerr=se,
+                    color=colour, marker=marker, capsize=2, label=strategy)
+    ax.set_xlabel("ground-truth tests budgeted")
+    ax.set_ylabel("certified coverage (held-out share)")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"Coverage certified at precision {TABLE_TARGET:g} (delta {DELTA:g})",
+                 fontsize=9)
+    return save_figure(fig, stem)
 
 
 def risk_coverage_figure(records: list[dict], stem: Path) -> list[Path]:
@@ -87,6 +141,26 @@ def trust_markdown(section: dict | None) -> list[str]:
     lines += ["", f"![Risk-coverage](figures/{png.name})", "",
               "Each method's realized precision against its coverage as the target runs over "
               f"{', '.join(f'{x:g}' for x in TARGETS)}. ([PDF](figures/{pdf}))", ""]
+    return lines + active_markdown(section.get("active"))
+
+
+def active_markdown(active: dict | None) -> list[str]:
+    """The report's lines for the test planner's replay (nothing when it was not run)."""
+    if not active:
+        return []
+    png = active["figure"][0]
+    lines = ["### Where to test next", "",
+             f"The test planner (`graspsim active`, {active['classifier']}, "
+             f"{active['repeats']} held-out thirds): a budget of shake-tested grasps is spent on "
+             "the other two thirds, half to rank the kd-tree leaves (active: where a leaf's "
+             "membership of the region is most uncertain), half drawn at random inside the "
+             "region to certify it; random choice and random choice among the predicted "
+             "successes run with the same budget and the same certification. Coverage is the "
+             "held-out share accepted; precision is measured on the held-out grasps.", ""]
+    lines += active_table(active["records"], active["ratios"])
+    lines += ["", f"![Coverage against tests spent](figures/{png.name})", "",
+              "Certified coverage against the tests budgeted (bars: standard error over "
+              f"repeats). ([PDF](figures/{png.with_suffix('.pdf').name}))", ""]
     return lines
 
 
@@ -107,4 +181,29 @@ def trust_table(records: list[dict], surrogate: bool = True) -> list[str]:
                   f(r["violations_per_split"], 2), f(r["test_precision_se"]),
                   f"{r['empty_splits']} / {r['n_splits']}"]
         lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def active_table(records: list[dict], ratios: list[dict]) -> list[str]:
+    """Markdown lines: one row per (strategy, budget), then the coverage ratios."""
+    def num(value, digits=3):
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    lines = ["| strategy | budget | spent | coverage | precision | violation rate (se) | "
+             "violations per repeat | held-out precision se | empty |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in records:
+        lines.append(f"| {r['strategy']} | {r['budget']} | {num(r['spent'], 1)} | "
+                     f"{num(r['coverage'])} | {num(r['precision'])} | "
+                     f"{num(r['violation_rate'], 2)} ({num(r['violation_rate_se'], 2)}) | "
+                     f"{num(r['violations_per_split'], 2)} | {num(r['test_precision_se'])} | "
+                     f"{r['empty_splits']}/"
+                     f"{r['n_splits']} |")
+    if ratios:
+        lines += ["", "| budget | coverage ratio | 5-95% (paired bootstrap over repeats) |",
+                  "|---:|---:|---|"]
+        for q in ratios:
+            lines.append(f"| {q['budget']} | {num(q['ratio'], 2)} ({q['numerator']} / "
+                         f"{q['denominator']}) | {num(q['ratio_p05'], 2)}-"
+                         f"{num(q['ratio_p95'], 2)} |")
     return lines
