@@ -9,9 +9,8 @@ import tempfile
 from pathlib import Path
 
 from graspsim.cli.evaluate import _column_list
-from graspsim.cli.trust import _fraction, add_surrogate_arguments
+from graspsim.cli.trust import _fraction, add_surrogate_arguments, default_features
 from graspsim.errors import ConfigError
-from graspsim.schema import METRIC_NAMES
 
 
 def _counts(text: str) -> tuple[int, ...]:
@@ -76,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     if args.repeats < 1 or args.batch < 1 or args.bin_size < 2:
         raise ConfigError("--repeats and --batch must be >= 1 and --bin-size >= 2")
     defined = surrogate(args.surrogate, args.threshold, args.higher_is_success)
-    features = args.features or tuple(n for n in METRIC_NAMES if n != args.surrogate)
+    features = default_features(args.features, args.surrogate)
     grasps = read_grasps(args.dataset, features=features, surrogate=args.surrogate,
                          truth=args.truth)
     records = replay_records(

@@ -54,6 +54,14 @@ def add_surrogate_arguments(parser: argparse.ArgumentParser, multiple: bool) -> 
                         help="allowed probability that the certified precision is below target")
 
 
+def default_features(given, surrogate_column: str) -> tuple[str, ...]:
+    """``--features``, or the eleven metrics less one used as the surrogate (epsilon, wrench
+    volume)."""
+    if given is not None:
+        return tuple(given)
+    return tuple(name for name in METRIC_NAMES if name != surrogate_column)
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "trust",
@@ -86,15 +94,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.splits < 1 or args.bin_size < 2:
         raise ConfigError("--splits must be >= 1 and --bin-size >= 2")
-    def features_for(column):
-        # a metric used as the surrogate (epsilon, wrench volume) leaves the default features
-        if args.features is not None:
-            return args.features
-        return tuple(name for name in METRIC_NAMES if name != column)
-
     defined = {column: surrogate(column, args.threshold, args.higher_is_success)
                for column in args.surrogate}
-    tables = {column: read_grasps(args.dataset, features=features_for(column),
+    tables = {column: read_grasps(args.dataset, features=default_features(args.features, column),
                                   surrogate=column, truth=args.truth)
               for column in args.surrogate}  # every column checked before any work
     records = []

@@ -147,9 +147,10 @@ class TestPlanner:
             : int(round(certify_fraction * len(self.leaves)))]] = True
         self.truth = np.full(len(self.leaves), -1, dtype=np.int8)  # -1 untested, else 0/1
         self.role = np.full(len(self.leaves), "", dtype=object)
-        self._certify_queue: np.ndarray | None = None
+        self._certify_queue: np.ndarray | None = None  # drawn once exploration ends
+        self._order: np.ndarray | None = None  # the leaf ranking fixed at that moment
         self._handed = 0
-        self.candidate_leaves = 0
+        self.candidate_leaves = 0  # leaves certification may accept (0 before it is drawn)
 
     # -- the loop -----------------------------------------------------------------------------
 
@@ -211,11 +212,10 @@ class TestPlanner:
 
     def certify(self) -> Certificate:
         """The certified region from the certification tests recorded so far."""
-        order = self.ranking() if self._certify_queue is None else self._order
+        order = self.ranking() if self._order is None else self._order
         tp, n = self._counts("certify")
-        max_prefix = self.candidate_leaves if self.strategy == "active" else None
         prefix, bound, _ = fixed_sequence_test(order, tp, n, self.target, self.delta,
-                                               max_prefix=max_prefix)
+                                               max_prefix=self.candidate_leaves)
         accepted = np.zeros(self.n_leaves, dtype=bool)
         accepted[order[:prefix]] = True
         return Certificate(accepted, bound, order, self.candidate_leaves)

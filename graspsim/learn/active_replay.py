@@ -28,7 +28,7 @@ from graspsim.learn.classifiers import make_classifier
 from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import split_thirds, surrogate_labels, truth_labels
 from graspsim.learn.kdtree import KDTreePartition
-from graspsim.learn.trust import _json_ready, _summary, oriented
+from graspsim.learn.trust import json_ready, oriented, selection_summary, surrogate_labels_of
 
 
 def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
@@ -88,13 +88,11 @@ def replay_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                       classifier=classifier, **options)
     records = []
     for (strategy, budget), runs in out["runs"].items():
-        summary = _summary([(r[0], r[1]) for r in runs], method="planned", classifier=classifier,
-                           surrogate=surrogate, threshold=threshold,
-                           higher_is_success=higher_is_success, target=target, delta=delta,
-                           skipped=out["skipped"])
-        summary.pop("method")
-        records.append(_json_ready({
-            "strategy": strategy, "budget": budget, **summary,
+        labels = {"strategy": strategy, "budget": budget, "classifier": classifier,
+                  **surrogate_labels_of(surrogate, threshold, higher_is_success)}
+        records.append(json_ready({
+            **selection_summary([(r[0], r[1]) for r in runs], labels, target=target,
+                                delta=delta, skipped=out["skipped"]),
             "spent": float(np.mean([r[2] for r in runs])) if runs else float("nan"),
             "coverage_by_repeat": [round(n / size, 6) for (n, _), size, _ in runs]}))
     return records

@@ -107,20 +107,28 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                     _, accept = flt.predict_selective(X_test)
                     per[(method, name, target)].append(
                         (_score(labels, accept, truth_test, positive), len(X_test)))
-    return [_json_ready({**_summary(runs, method=method, classifier=name, surrogate=surrogate,
-                        threshold=threshold, higher_is_success=higher_is_success,
-                        target=target, delta=delta, skipped=skipped),
+    return [json_ready({**selection_summary(
+                runs, {"method": method, "classifier": name,
+                       **surrogate_labels_of(surrogate, threshold, higher_is_success)},
+                target=target, delta=delta, skipped=skipped),
              "convergence_warnings": converge_warnings[name]})
             for (method, name, target), runs in per.items()]
 
 
-def _json_ready(record: dict) -> dict:
+def surrogate_labels_of(surrogate: str, threshold: float, higher_is_success: bool) -> dict:
+    """The record fields that say which surrogate label was trusted."""
+    return {"surrogate": surrogate, "threshold": threshold,
+            "direction": "higher" if higher_is_success else "lower"}
+
+
+def json_ready(record: dict) -> dict:
     """An undefined number (NaN) as None, so the records go to JSON as they are."""
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in record.items()}
 
 
-def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_success, target,
-             delta, skipped) -> dict:
+def selection_summary(runs, labels: dict, *, target: float, delta: float, skipped: int) -> dict:
+    """A record of selective-prediction runs ``[((accepted, true accepted), test size), ...]``:
+    ``labels`` first, then ``target``, ``delta`` and the measures of the module docstring."""
     coverage = [n / size for (n, _), size in runs]
     precision = [tp / n for (n, tp), _ in runs if n > 0]
     se = [math.sqrt(p * (1.0 - p) / n) for ((n, _), _), p in
@@ -128,9 +136,7 @@ def _summary(runs, *, method, classifier, surrogate, threshold, higher_is_succes
     violations = [p < target - 1e-12 for p in precision]
     rate = float(np.mean(violations)) if violations else float("nan")
     return {
-        "method": method, "classifier": classifier, "surrogate": surrogate,
-        "threshold": threshold, "direction": "higher" if higher_is_success else "lower",
-        "target": target, "delta": delta,
+        **labels, "target": target, "delta": delta,
         "coverage": float(np.mean(coverage)) if coverage else float("nan"),
         "precision": float(np.mean(precision)) if precision else float("nan"),
         "violation_rate": rate,
