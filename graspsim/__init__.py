@@ -2,7 +2,7 @@
 
 The package is laid out as a one-way pipeline (see README):
 
-- ``graspsim.assets``   what MuJoCo simulates: objects (meshes, CoACD, MJCF) and the Barrett hand
+- ``graspsim.assets``   what MuJoCo simulates: objects (meshes, CoACD, MJCF, distance grids), hands
 - ``graspsim.sim``      grasps, the shake scene, open-loop trials and their outcomes
 - ``graspsim.scoring``  GraspIt!-style energies, wrench-space quality, the eleven metrics
 - ``graspsim.learn``    the thesis' kd-tree, classifiers and precision filter (no MuJoCo)

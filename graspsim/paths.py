@@ -1,4 +1,4 @@
-"""Where graspsim's data lives: the repository's models and objects, and the user's library."""
+"""Where data lives: the repository's models and objects, the user's own objects and caches."""
 
 from __future__ import annotations
 
@@ -24,3 +24,13 @@ def user_objects_dir() -> Path:
     if env:
         return Path(env).expanduser()
     return Path.home() / ".local" / "share" / "graspsim" / "objects"
+
+
+def user_cache_dir() -> Path:
+    """Folder for caches that cannot live beside their data (an object folder that cannot be
+    written keeps its distance grids in ``sdf/`` here, :func:`graspsim.assets.sdf.grid_cache_dir`).
+
+    ``$GRASPSIM_CACHE_DIR`` if set, else ``~/.cache/graspsim``.
+    """
+    env = os.environ.get("GRASPSIM_CACHE_DIR")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "graspsim"

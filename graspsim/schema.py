@@ -1,10 +1,13 @@
-"""Column names shared by the scoring, dataset and learning stages.
+"""Column names, their values and the success rule shared by the scoring, dataset and learning
+stages.
 
 One place for the names, so that a dataset written by ``graspsim generate`` can be read by
 ``graspsim evaluate`` without a mapping. Units are given beside each name.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 #: The thesis' eleven grasp metrics (Table 3.1), in its order.
 METRIC_NAMES: tuple[str, ...] = (
@@ -41,3 +44,24 @@ SURROGATE_COLUMN = "energy_contact"
 
 #: The ground truth's column: fraction of valid shake trials that held, 0..1.
 TRUTH_COLUMN = "success_rate"
+
+#: A shake trial's status (:class:`graspsim.sim.TrialOutcome`; columns ``trial_status``,
+#: ``nominal_status``, and the counts ``n_<status>``): success and failure are valid trials.
+TRIAL_STATUSES: tuple[str, ...] = ("success", "failure", "unstable", "invalid")
+
+#: A dataset record's status (column ``status``; :mod:`graspsim.data.record` says each).
+RECORD_STATUSES: tuple[str, ...] = ("ok", "unlabelled", "unsampled", "error", "untested")
+#: The statuses of the records a dataset rejects (its rejected file): not ok, not untested.
+REJECTED_STATUSES: tuple[str, ...] = ("unlabelled", "unsampled", "error")
+
+#: Slack of the success rule: a rate a rounding error short of the threshold still holds. Rates
+#: are k/n for a few trials n, so a real shortfall (of 0.8 = 4/5, say: at least 1/(5 n)) is
+#: far larger.
+SUCCESS_TOLERANCE = 1e-9
+
+
+def held(success_rate, threshold: float):
+    """The ground truth's success rule: ``success_rate >= threshold`` (within
+    :data:`SUCCESS_TOLERANCE`), elementwise: a numpy bool for a number, a bool array for an
+    array of rates (NaN, a rate without valid trials, is never held)."""
+    return np.asarray(success_rate, dtype=float) >= threshold - SUCCESS_TOLERANCE

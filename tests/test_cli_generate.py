@@ -27,6 +27,7 @@ import pytest
 from graspsim.cli import main
 from graspsim.data import TIMING_COLUMNS, check_table, read_dataset, read_manifest
 from graspsim.data.dataset import JOURNAL, JOURNAL_DIR
+from graspsim.data.progress import Progress
 from graspsim.learn.dataset import read_grasps
 from graspsim.paths import EXPERIMENTS_DIR
 from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES, TRUTH_COLUMN
@@ -85,7 +86,7 @@ def test_quick_end_to_end_with_two_workers(reference):
         assert row["n_trials"] == 3
 
 
-def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path):
+def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path, capsys):
     out = tmp_path / "killed"
     journal = out / JOURNAL_DIR / JOURNAL
     proc = subprocess.Popen(
@@ -108,11 +109,14 @@ def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path):
     assert 1 <= done < 6
     with open(journal, "ab") as fh:  # and a line torn by the kill
         fh.write(b'{"grasp_id": "pitcher-0001", "obj')
-    code, text = _run("generate", "--config", QUICK, "--out", out, "--workers", 2, "--quiet",
-                      "--json")
+    code, text = _run("generate", "--config", QUICK, "--out", out, "--workers", 2, "--json")
     assert code == 0
     summary = json.loads(text)
     assert summary["resumed"] == done and summary["new"] == 6 - done
+    err = capsys.readouterr().err  # the progress, in plain lines (stderr is no terminal)
+    assert f"generate: {6 - done} grasps to do, {done} done before, on a " in err
+    assert f"generate: {done}/6 ({100 * done / 6:.0f}%) ? grasps/s  left ?\n" in err
+    assert "generate: 6/6 (100%) " in err and "\r" not in err
     resumed, whole = _rows(out), _rows(reference[0])
     assert resumed.column("grasp_id").to_pylist() == whole.column("grasp_id").to_pylist()
     assert resumed.equals(whole)
@@ -120,6 +124,7 @@ def test_a_job_killed_part_way_resumes_to_the_same_rows(reference, tmp_path):
     # and rerunning a finished job changes nothing
     assert _run("generate", "--config", QUICK, "--out", out, "--quiet")[0] == 0
     assert _rows(out).equals(whole)
+    assert capsys.readouterr().err == ""  # --quiet: no progress
 
 
 def test_ctrl_c_saves_the_grasps_done_and_exits_130(reference, tmp_path):
@@ -140,6 +145,7 @@ def test_ctrl_c_saves_the_grasps_done_and_exits_130(reference, tmp_path):
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130 and b"run the same command again" in err
+    assert b"generate: 0/6 (0%) ? grasps/s  left ?\n" in err and b"\r" not in err
     done = {json.loads(line)["grasp_id"] for line in journal.read_bytes().splitlines()}
     saved = set(read_dataset(out, rejected=True).column("grasp_id").to_pylist())
     assert done and done <= saved
@@ -260,3 +266,76 @@ def test_export_writes_one_flat_row_per_grasp(reference, tmp_path):
     code, _ = _run("export", out, "--csv", path, "--all")
     with open(path, newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 6
+
+
+class _Clock:
+    """tqdm's clock, moved by hand: ``now`` seconds."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.fixture
+def clock(monkeypatch):
+    import tqdm.std
+
+    fake = _Clock()
+    monkeypatch.setattr(tqdm.std, "time", fake)
+    return fake
+
+
+def _shown(stream, statuses, clock, seconds):
+    """A resumed job (4 of 10 done before) finishing ``statuses``, one every ``seconds``."""
+    bar = Progress(10, 4, stream=stream, log_every=5.0)
+    bar.note("generate: 6 grasps to do, 4 done before, on a local pool")
+    bar.start()
+    for status in statuses:
+        clock.now += seconds
+        bar.update({"status": status})
+    bar.close()
+    bar.close()  # a second close prints nothing
+    return stream.getvalue()
+
+
+def test_progress_in_a_log_is_plain_lines_every_log_every_seconds(clock):
+    text = _shown(io.StringIO(), ["ok", "unlabelled", "ok", "error", "ok", "ok"], clock, 2.0)
+    assert "\r" not in text and "\x1b" not in text
+    lines = text.splitlines()
+    assert lines[0] == "generate: 6 grasps to do, 4 done before, on a local pool"
+    assert lines[1] == "generate: 4/10 (40%) ? grasps/s  left ?"
+    # a line once 5 s have passed since the last: after 3 grasps (6 s), after 6 (12 s); the
+    # rate is this run's, 0.5 grasps/s (the 4 resumed grasps left out)
+    assert lines[2:] == ["generate: 7/10 (70%)  0.50 grasps/s  left 00:06, unlabelled 1",
+                         "generate: 10/10 (100%)  0.50 grasps/s  left 00:00, unlabelled 1, "
+                         "error 1"]
+
+
+def test_progress_in_a_log_ends_with_the_last_counts(clock):
+    text = _shown(io.StringIO(), ["ok", "ok"], clock, 1.0)  # no line was due: close draws
+    assert text.splitlines()[-1] == "generate: 6/10 (60%)  1.00 grasps/s  left 00:04"
+
+
+def test_progress_on_a_terminal_is_one_redrawn_bar(clock):
+    text = _shown(_Terminal(), ["ok", "unlabelled", "ok"], clock, 0.5)
+    assert text.startswith("generate: 6 grasps to do, 4 done before, on a local pool\n\r")
+    assert text.endswith("7/10  2.00 grasps/s  left 00:01, unlabelled 1\n")
+    assert text.count("\n") == 2  # the note, and the end of the bar's line
+    assert "generate:  70%|" in text
+
+
+def test_quiet_progress_prints_nothing(clock):
+    stream = io.StringIO()
+    bar = Progress(3, stream=stream, enabled=False)
+    bar.note("a warning")
+    bar.start()
+    bar.update({"status": "ok"})
+    bar.close()
+    assert stream.getvalue() == ""

@@ -23,7 +23,7 @@ def test_score_a_reference_grasp_as_json(capsys):
     result = json.loads(out)
     assert list(result["energies"]) == list(ENERGY_NAMES)
     assert list(result["metrics"]) == list(METRIC_NAMES)
-    assert result["epsilon"] > 0.0 and result["volume"] > 0.0
+    assert result["gws_epsilon"] > 0.0 and result["volume"] > 0.0
     values = list(result["energies"].values()) + list(result["metrics"].values())
     assert all(np.isfinite(v) for v in values)
     assert len(result["diagnostics"]["contact_distances_mm"]) == 19
@@ -34,7 +34,7 @@ def test_score_a_grasp_file_in_text(capsys, tmp_path):
     path.write_text(reference_grasp("soda_can", "beside").to_json())
     code, out, _ = run(capsys, "score", "--object", "soda_can", "--grasp", str(path))
     assert code == 0
-    assert "contact" in out and "equilateralness" in out and "epsilon -1.0000" in out
+    assert "contact" in out and "equilateralness" in out and "gws_epsilon -1.0000" in out
 
 
 def test_bad_input_names_the_fix(capsys, tmp_path):

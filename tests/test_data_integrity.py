@@ -9,7 +9,7 @@ import pytest
 from graspsim.cli import main
 from graspsim.data import GenerateConfig, make_tasks, read_dataset, run_task
 from graspsim.data.dataset import MANIFEST, REJECTED, DatasetStore
-from graspsim.data.progress import summarize
+from graspsim.data.summary import summarize
 from graspsim.data.verify import verify
 from graspsim.integrity import DatasetIntegrityError, file_digest
 from graspsim.learn.dataset import read_grasps

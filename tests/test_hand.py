@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from graspsim.assets import hand_measure
+from graspsim.assets import barrett, hand_measure
 from graspsim.assets.hand import (
     ACTUATORS,
     BARRETT_XML,
@@ -104,6 +104,11 @@ def test_named_dofs_and_actuators(hand):
         assert dofs[f"{f}_distal"]["range"] == pytest.approx([0.0, 0.84])
     assert [a["name"] for a in hand.actuators()] == list(ACTUATORS)
     assert hand.model.nu == len(ACTUATORS)
+    # the MuJoCo-free copy the metrics use (graspsim.assets.barrett) is the model's
+    assert dofs["spread"]["range"] == pytest.approx(barrett.SPREAD_LIMIT, abs=1e-6)
+    for f in barrett.FINGERS:
+        assert dofs[f"{f}_proximal"]["range"] == pytest.approx(barrett.PROXIMAL_LIMIT, abs=1e-6)
+        assert dofs[f"{f}_distal"]["range"] == pytest.approx(barrett.DISTAL_LIMIT, abs=1e-6)
     assert sum(hand.model.body_mass) == pytest.approx(0.609 + 2 * 0.141 + 3 * 0.062 + 3 * 0.042)
 
 

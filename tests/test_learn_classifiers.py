@@ -11,8 +11,10 @@ from threadpoolctl import threadpool_limits
 from graspsim.learn import (
     GlobalGPClassifier,
     GlobalLogisticRegression,
+    GuaranteedPrecisionFilter,
     KDTreePartition,
     LocalLogisticRegression,
+    PrecisionFilter,
     make_classifier,
     make_surrogate_grasps,
     surrogate_labels,
@@ -35,8 +37,12 @@ def single_threaded_blas():
     [
         GlobalGPClassifier(optimizer=None),
         GlobalLogisticRegression(),
-        LocalLogisticRegression(max_points=30),
-        KDTreePartition(max_points=10),
+        LocalLogisticRegression(bin_size=30),
+        KDTreePartition(bin_size=10),
+        PrecisionFilter(GlobalLogisticRegression(), KDTreePartition(bin_size=10),
+                        precision_cutoff=0.5, prefit=False),
+        GuaranteedPrecisionFilter(GlobalLogisticRegression(), KDTreePartition(bin_size=10),
+                                  prefit=False),
     ]
 )
 def test_scikit_learn_estimator_checks(estimator, check):
@@ -76,8 +82,8 @@ def test_global_lr_is_ridge_logistic_regression_on_standardised_features(train):
 
 def test_local_lr_fits_one_ridge_regression_per_leaf(train):
     X, y = train
-    model = LocalLogisticRegression(max_points=30, C=1.0).fit(X, y)
-    tree = KDTreePartition(max_points=30).fit(X)
+    model = LocalLogisticRegression(bin_size=30, C=1.0).fit(X, y)
+    tree = KDTreePartition(bin_size=30).fit(X)
     assert [r.tolist() for r in model.partition_.leaf_indices_] == [
         r.tolist() for r in tree.leaf_indices_
     ]
@@ -99,7 +105,7 @@ def test_local_lr_one_class_leaf_predicts_the_smoothed_frequency():
     # Two well-separated clusters, each all one class: every leaf holds one class.
     X = np.vstack([np.zeros((8, 2)) + np.arange(8)[:, None] * 0.01, np.ones((8, 2)) * 10])
     y = np.r_[np.zeros(8, int), np.ones(8, int)]
-    model = LocalLogisticRegression(max_points=10, smoothing=1.0).fit(X, y)
+    model = LocalLogisticRegression(bin_size=10, smoothing=1.0).fit(X, y)
     assert all(m is None for m in model.leaf_models_)
     p = model.predict_proba(np.array([[0.0, 0.0], [10.0, 10.0]]))[:, 1]
     np.testing.assert_allclose(p, [1 / 10, 9 / 10])  # (0 + 1) / (8 + 2), (8 + 1) / (8 + 2)
@@ -120,6 +126,6 @@ def test_single_class_training_set_is_refused_with_the_word_class():
 
 def test_make_classifier_names():
     assert isinstance(make_classifier("global_gp"), GlobalGPClassifier)
-    assert make_classifier("local_lr", bin_size=20).max_points == 20
+    assert make_classifier("local_lr", bin_size=20).bin_size == 20
     with pytest.raises(ValueError, match="unknown classifier"):
         make_classifier("local_gp")

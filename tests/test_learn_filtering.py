@@ -67,7 +67,7 @@ def half_trusted():
     X_train, y_surrogate, _ = parts["train"]
     with threadpool_limits(limits=1):
         classifier = GlobalLogisticRegression().fit(X_train, y_surrogate)
-    partition = KDTreePartition(max_points=30).fit(X_train)
+    partition = KDTreePartition(bin_size=30).fit(X_train)
     return parts, classifier, partition
 
 
@@ -170,7 +170,7 @@ def test_filter_wraps_a_local_lr_with_its_own_tree(half_trusted):
     parts, _, _ = half_trusted
     X_train, y_surrogate, _ = parts["train"]
     X_cal, _, truth_cal = parts["calibration"]
-    local = LocalLogisticRegression(max_points=30).fit(X_train, y_surrogate)
+    local = LocalLogisticRegression(bin_size=30).fit(X_train, y_surrogate)
     flt = PrecisionFilter(local, local.partition_, precision_cutoff=0.8).fit(X_cal, truth_cal)
     assert flt.leaf_accepted_.shape == (local.partition_.n_leaves_,)
 

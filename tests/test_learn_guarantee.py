@@ -54,7 +54,7 @@ def test_no_region_is_certified_where_every_region_is_below_target():
     runs, certified, thesis_accepts = 200, 0, 0
     for _ in range(runs):
         X_train = rng.uniform(0.0, 1.0, (150, 2))
-        clf, tree = _always_success(X_train), KDTreePartition(max_points=30).fit(X_train)
+        clf, tree = _always_success(X_train), KDTreePartition(bin_size=30).fit(X_train)
         X_cal, y_cal = _table(rng, 300, lambda X: np.full(len(X), 0.88))
         g = GuaranteedPrecisionFilter(clf, tree, target=0.9, delta=0.1).fit(X_cal, y_cal)
         certified += bool(g.leaf_accepted_.any())
@@ -78,7 +78,7 @@ def test_the_trusted_half_is_certified_and_the_guarantee_holds():
     runs, violations, covered = 40, 0, []
     for _ in range(runs):
         X_train = rng.uniform(0.0, 1.0, (300, 2))
-        clf, tree = _always_success(X_train), KDTreePartition(max_points=30).fit(X_train)
+        clf, tree = _always_success(X_train), KDTreePartition(bin_size=30).fit(X_train)
         X_cal, y_cal = _table(rng, 1500, p_of_x)
         g = GuaranteedPrecisionFilter(clf, tree, target=0.9, delta=0.1).fit(X_cal, y_cal)
         accepted = g.accept(fresh)
@@ -91,7 +91,7 @@ def test_the_trusted_half_is_certified_and_the_guarantee_holds():
 
 def test_estimator_contract():
     X = np.random.default_rng(2).uniform(size=(100, 2))
-    clf, tree = _always_success(X), KDTreePartition(max_points=20).fit(X)
+    clf, tree = _always_success(X), KDTreePartition(bin_size=20).fit(X)
     g = GuaranteedPrecisionFilter(clf, tree, target=0.8, delta=0.2)
     again = clone(g).set_params(classifier=clf, partition=tree)  # clone unfits the inner models
     assert again.get_params()["target"] == 0.8 and again.fit(X, np.ones(100, int)) is again
@@ -131,7 +131,7 @@ def test_ranking_by_the_testing_rows_own_scores_would_certify_the_sample():
     runs, certified = 150, 0
     for _ in range(runs):
         X_train = rng.uniform(size=(200, 2))
-        tree = KDTreePartition(max_points=10).fit(X_train)
+        tree = KDTreePartition(bin_size=10).fit(X_train)
         clf = _TrueRate(rate).fit(X_train, None)
         X_cal, y_cal = _table(rng, 300, rate)
         certified += GuaranteedPrecisionFilter(clf, tree).fit(X_cal, y_cal).leaf_accepted_.any()

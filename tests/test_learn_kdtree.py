@@ -18,7 +18,7 @@ EIGHT = np.array([[1, 8], [2, 3], [3, 6], [4, 1], [5, 9], [6, 2], [7, 7], [8, 4]
 
 
 def test_eight_points_give_the_leaves_worked_by_hand():
-    tree = KDTreePartition(max_points=3).fit(EIGHT)
+    tree = KDTreePartition(bin_size=3).fit(EIGHT)
     assert leaves(tree) == [[1, 3], [0, 2], [5, 7], [4, 6]]
     assert tree.split_dim_[0] == 0 and tree.pivot_[0] == 4.5
     assert tree.depth_ == 2
@@ -31,7 +31,7 @@ def test_median_point_goes_right_and_dimensions_cycle():
     #   (y >= 5, three points, not < 3) split again on dim 0 (cycled): median(5, 7, 9) = 7
     #   -> leaf {4}, leaf {6, 8}
     X = np.vstack([EIGHT, [9, 5]])
-    tree = KDTreePartition(max_points=3).fit(X)
+    tree = KDTreePartition(bin_size=3).fit(X)
     assert leaves(tree) == [[1, 3], [0, 2], [5, 7], [4], [6, 8]]
     assert tree.pivot_[0] == 5.0
 
@@ -39,8 +39,8 @@ def test_median_point_goes_right_and_dimensions_cycle():
 def test_node_of_exactly_max_points_is_split():
     # The pseudocode's "|x| < maxPoints" is a leaf, so a node of maxPoints points is split.
     X = np.array([[0.0], [1.0], [2.0], [3.0]])
-    assert leaves(KDTreePartition(max_points=4).fit(X)) == [[0, 1], [2, 3]]
-    assert leaves(KDTreePartition(max_points=5).fit(X)) == [[0, 1, 2, 3]]
+    assert leaves(KDTreePartition(bin_size=4).fit(X)) == [[0, 1], [2, 3]]
+    assert leaves(KDTreePartition(bin_size=5).fit(X)) == [[0, 1, 2, 3]]
 
 
 def test_degenerate_median_tries_the_next_dimension():
@@ -48,7 +48,7 @@ def test_degenerate_median_tries_the_next_dimension():
     # (median 3.5). Rows 0-2 again have column 0 all equal and split on column 1 (median 2);
     # rows 3-5 are back on column 0 (median 1).
     X = np.array([[0, 1], [0, 2], [0, 3], [0, 4], [1, 5], [2, 6]], float)
-    tree = KDTreePartition(max_points=3).fit(X)
+    tree = KDTreePartition(bin_size=3).fit(X)
     assert tree.split_dim_[0] == 1 and tree.pivot_[0] == 3.5
     assert leaves(tree) == [[0], [1, 2], [3], [4, 5]]
 
@@ -56,19 +56,19 @@ def test_degenerate_median_tries_the_next_dimension():
 def test_identical_points_make_one_leaf():
     # No dimension can separate them: the guard makes a leaf (the only oversized leaf possible).
     X = np.ones((10, 3))
-    tree = KDTreePartition(max_points=3).fit(X)
+    tree = KDTreePartition(bin_size=3).fit(X)
     assert leaves(tree) == [list(range(10))]
     np.testing.assert_array_equal(tree.apply(X), 0)
 
 
 @pytest.mark.parametrize(
-    "n, d, max_points", [(50, 2, 5), (174, 11, 10), (174, 11, 30), (300, 3, 40)]
+    "n, d, bin_size", [(50, 2, 5), (174, 11, 10), (174, 11, 30), (300, 3, 40)]
 )
-def test_leaves_are_small_partition_the_rows_and_hold_their_queries(n, d, max_points):
-    rng = np.random.default_rng(n + d + max_points)
+def test_leaves_are_small_partition_the_rows_and_hold_their_queries(n, d, bin_size):
+    rng = np.random.default_rng(n + d + bin_size)
     X = rng.normal(size=(n, d))
-    tree = KDTreePartition(max_points=max_points).fit(X)
-    assert np.all(tree.leaf_sizes_ < max_points)
+    tree = KDTreePartition(bin_size=bin_size).fit(X)
+    assert np.all(tree.leaf_sizes_ < bin_size)
     rows = np.concatenate(tree.leaf_indices_)
     np.testing.assert_array_equal(np.sort(rows), np.arange(n))  # disjoint and complete
     leaf_of_row = tree.apply(X)
@@ -82,7 +82,7 @@ def test_leaves_are_small_partition_the_rows_and_hold_their_queries(n, d, max_po
 def test_new_points_follow_the_splits():
     rng = np.random.default_rng(0)
     X = rng.uniform(size=(120, 3))
-    tree = KDTreePartition(max_points=10).fit(X)
+    tree = KDTreePartition(bin_size=10).fit(X)
     queries = rng.uniform(-0.2, 1.2, size=(500, 3))
     got = tree.apply(queries)
     for q, leaf in zip(queries, got, strict=True):
@@ -97,18 +97,18 @@ def test_standardising_does_not_change_the_partition():
     rng = np.random.default_rng(3)
     X = rng.lognormal(size=(200, 5)) * [1, 10, 100, 0.1, 669]
     Z = (X - X.mean(axis=0)) / X.std(axis=0)
-    a = KDTreePartition(max_points=20).fit(X)
-    b = KDTreePartition(max_points=20).fit(Z)
+    a = KDTreePartition(bin_size=20).fit(X)
+    b = KDTreePartition(bin_size=20).fit(Z)
     assert leaves(a) == leaves(b)
 
 
 @pytest.mark.parametrize("bad", [1, 0, 2.5, True, "30"])
 def test_bad_max_points_is_refused(bad):
-    with pytest.raises(ValueError, match="max_points"):
-        KDTreePartition(max_points=bad).fit(EIGHT)
+    with pytest.raises(ValueError, match="bin_size"):
+        KDTreePartition(bin_size=bad).fit(EIGHT)
 
 
 def test_query_with_wrong_width_is_refused():
-    tree = KDTreePartition(max_points=3).fit(EIGHT)
+    tree = KDTreePartition(bin_size=3).fit(EIGHT)
     with pytest.raises(ValueError, match="features"):
         tree.apply(np.zeros((2, 3)))

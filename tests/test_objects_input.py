@@ -50,7 +50,7 @@ def test_a_scanned_textured_obj_is_watertight_once_merged_by_position(tmp_path):
 
 def test_a_scanned_textured_obj_builds(tmp_path, user_objects):
     src = _scanned_obj(tmp_path / "Scanned Box.obj")
-    model, report = objects.build_user_mesh(src, mass=0.2)
+    model, report = objects.build_user_mesh(src, mass=0.2, grids=False)
     assert model.name == "scanned_box" and model.mesh.is_watertight
     assert model.volume == pytest.approx(np.prod(BOX), rel=1e-6)
     assert any("texture" in n for n in report["input_notes"])

@@ -32,7 +32,7 @@ def _leftovers(root):
 def test_user_mesh_builds_like_a_builtin_and_is_loadable_by_name(tmp_path, user_objects):
     src = tmp_path / "Mug.stl"
     _mug(src)
-    model, report = objects.build_user_mesh(src, mass=0.3)
+    model, report = objects.build_user_mesh(src, mass=0.3, grids=False)
     assert model.name == "mug" and not model.builtin and not report["cached"]
     assert model.folder == user_objects / "mug"
     for f in ["mug.obj", "model.xml", "scene.xml", "object.json", "README.md",
@@ -42,15 +42,27 @@ def test_user_mesh_builds_like_a_builtin_and_is_loadable_by_name(tmp_path, user_
     assert objects.load("mug").folder == model.folder
     assert "mug" in objects.user_names()
     # second build: the cache; a changed mesh: rebuilt, CoACD included
-    again, report = objects.build_user_mesh(src, mass=0.3)
+    again, report = objects.build_user_mesh(src, mass=0.3, grids=False)
     assert report["cached"]
     _mug(src, scale=1.1)
-    _, report = objects.build_user_mesh(src, mass=0.3)
+    _, report = objects.build_user_mesh(src, mass=0.3, grids=False)
     assert not report["cached"] and not report["coacd_cached"]
     # a changed mass re-derives the folder but reuses the decomposition
-    _, report = objects.build_user_mesh(src, mass=0.4)
+    _, report = objects.build_user_mesh(src, mass=0.4, grids=False)
     assert not report["cached"] and report["coacd_cached"]
     assert objects.load("mug").mass == 0.4
+
+
+def test_a_rebuild_keeps_the_reference_grasps_of_every_hand(tmp_path, user_objects):
+    src = tmp_path / "block.stl"
+    trimesh.creation.box(extents=(0.05, 0.04, 0.03)).export(src)
+    model, _ = objects.build_user_mesh(src, mass=0.1, grids=False)
+    for name in ("grasps.json", "grasps_parallel_jaw.json"):
+        (model.folder / name).write_text(f'{{"{name}": []}}')
+    model, report = objects.build_user_mesh(src, mass=0.2, grids=False)
+    assert not report["cached"]
+    for name in ("grasps.json", "grasps_parallel_jaw.json"):
+        assert (model.folder / name).read_text() == f'{{"{name}": []}}'
 
 
 def test_a_mesh_with_a_small_hole_is_repaired(tmp_path, user_objects):
@@ -59,7 +71,7 @@ def test_a_mesh_with_a_small_hole_is_repaired(tmp_path, user_objects):
     assert not box.is_watertight
     src = tmp_path / "open_box.stl"
     box.export(src)
-    model, _ = objects.build_user_mesh(src, mass=0.1)
+    model, _ = objects.build_user_mesh(src, mass=0.1, grids=False)
     assert model.mesh.is_watertight
     assert model.volume == pytest.approx(0.06 * 0.05 * 0.04, rel=1e-6)
 
@@ -90,7 +102,7 @@ def test_a_mesh_in_millimetres_is_refused_with_the_scale_advice(tmp_path, user_o
     with pytest.raises(MeshError, match=r"--scale 0\.001"):
         objects.build_user_mesh(src, mass=0.3)
     assert _leftovers(user_objects) == []
-    model, _ = objects.build_user_mesh(src, mass=0.3, scale=0.001)
+    model, _ = objects.build_user_mesh(src, mass=0.3, scale=0.001, grids=False)
     np.testing.assert_allclose(model.extents, in_metres, rtol=1e-6)
 
 
@@ -126,10 +138,11 @@ def test_cli_list_show_and_build(tmp_path, user_objects, capsys):
     built = json.loads(capsys.readouterr().out)["objects"]
     assert [b["name"] for b in built] == ["soda_can", "remote"]
 
-    src = tmp_path / "mug.stl"
-    _mug(src)
+    src = tmp_path / "cup.stl"  # a small box: the CLI build makes its distance grids too
+    trimesh.creation.box(extents=(0.04, 0.03, 0.05)).export(src)
     assert main(["objects", "build", str(src), "--mass", "0.3", "--name", "cup", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["objects"][0]["name"] == "cup"
+    cup = json.loads(capsys.readouterr().out)["objects"][0]
+    assert cup["name"] == "cup" and cup["build"]["grids_cached"] is False
     assert main(["objects", "build", str(src)]) == 2
     assert "--mass" in capsys.readouterr().err
     assert main(["objects", "show", "nonesuch"]) == 2

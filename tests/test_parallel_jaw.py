@@ -149,7 +149,7 @@ def test_a_gripper_grasp_scores_the_metrics_that_apply_and_leaves_the_others_mis
             assert np.isnan(scored.metrics[name]), name  # missing, never 0
     assert scored.to_dict()["metrics"]["equilateralness"] is None
     assert all(np.isfinite(v) for v in scored.energies.values())
-    assert scored.epsilon > 0  # two opposed pads in force closure
+    assert scored.gws_epsilon > 0  # two opposed pads in force closure
     assert set(scored.closed.contact_links) == {"f1", "f2"}
     # the pads close on the 66 mm can: each travels (80 - 66) / 2 = 7 mm from open
     np.testing.assert_allclose(scored.closed.proximal, 0.007, atol=0.001)

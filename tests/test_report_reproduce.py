@@ -9,15 +9,14 @@ import pytest
 
 from graspsim.cli import main
 from graspsim.errors import ConfigError
-from graspsim.learn import ExperimentConfig, make_surrogate_grasps
-from graspsim.report.reproduce import (
+from graspsim.learn import ExperimentConfig, make_surrogate_grasps, usable_thresholds
+from graspsim.report.reproduction import (
     QUICK_CONFIG,
     QUICK_GRASPS_PER_OBJECT,
     THESIS_CONFIG,
     ReproduceDirError,
     check_out_dir,
     load_settings,
-    usable_thresholds,
 )
 
 FIGURES = ("figure_3_3_energy", "success_rates", "figure_4_1_contours", "figure_4_2_grasps",

@@ -8,18 +8,20 @@ import numpy as np
 import pytest
 from sklearn.metrics import roc_curve
 
+from graspsim.jsonfile import json_ready
 from graspsim.learn import (
     ExperimentConfig,
-    OutputDirError,
     make_surrogate_grasps,
-    precision_recall_table,
-    predicted_points_table,
     run_experiment,
     tpr_at_fpr,
+)
+from graspsim.report.tables import (
+    OutputDirError,
+    precision_recall_table,
+    predicted_points_table,
     tpr_at_fpr_table,
     write_report,
 )
-from graspsim.learn.tables import json_ready
 
 CONFIG = ExperimentConfig(n_splits=4, bin_sizes=(30,), energy_thresholds=(30.0,), n_jobs=1)
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from graspsim.learn import ExperimentConfig, ExperimentResult
+from graspsim.report.tables import comparison_4_1, comparison_a_1
 from graspsim.report.thesis import (
     DOES_NOT_HOLD,
     HOLDS,
@@ -18,8 +19,6 @@ from graspsim.report.thesis import (
     UNDETERMINED,
     FindingNumbers,
     check_findings,
-    comparison_4_1,
-    comparison_a_1,
     findings_from_numbers,
     thesis_findings,
 )

@@ -1,4 +1,6 @@
-"""Distances to object surfaces: exact triangle queries, the cached grids, and their error bound."""
+"""Distance queries of object surfaces: the grids where reliable, exact mesh queries elsewhere,
+and their error bound against trimesh. The grids and the exact queries themselves are assets
+(tests/test_objects_sdf.py)."""
 
 from __future__ import annotations
 
@@ -8,36 +10,11 @@ import trimesh
 
 from graspsim.assets import objects
 from graspsim.assets.geometry import inside_mesh
-from graspsim.scoring.distance import (
-    CACHE_FILE,
-    MeshDistance,
-    SignedDistanceGrid,
-    SurfaceDistance,
-    closest_points_on_triangles,
-    grid_key,
-    load_grids,
-    load_or_build_surface,
-    object_surface,
-    save_grids,
-)
+from graspsim.assets.mesh_distance import MeshDistance
+from graspsim.assets.sdf import CACHE_FILE, SignedDistanceGrid
+from graspsim.scoring.distance import SurfaceDistance, load_or_build_surface, object_surface
 
 NAMES = objects.builtin_names()
-
-
-def test_triangle_closest_points_match_trimesh():
-    rng = np.random.default_rng(0)
-    tri = rng.normal(size=(5000, 3, 3))
-    pts = rng.normal(size=(5000, 3)) * 2.0
-    ours = closest_points_on_triangles(pts, tri)
-    theirs = trimesh.triangles.closest_point(tri, pts)
-    assert np.abs(ours - theirs).max() < 1e-12
-
-
-def test_degenerate_triangle_gives_a_point_on_it():
-    tri = np.array([[[0.0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]]])
-    out = closest_points_on_triangles(np.array([[0.5, 1.0, 0.0]]), tri)
-    assert np.all(np.isfinite(out))
-    assert out[0, 1] == 0.0 and out[0, 2] == 0.0
 
 
 def box_surface(spacing=0.005, margin=0.03):
@@ -69,20 +46,7 @@ def test_box_distances_directions_and_sign_in_closed_form():
                                atol=2e-4)
 
 
-def test_grids_round_trip_through_the_cache_file_byte_for_byte(tmp_path):
-    mesh, surface = box_surface(spacing=0.01, margin=0.02)
-    grids = {"fine": surface.grid, "far": surface.far_grid}
-    save_grids(tmp_path / "a.npz", "k", grids)
-    save_grids(tmp_path / "b.npz", "k", grids)
-    assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
-    key, loaded = load_grids(tmp_path / "a.npz")
-    assert key == "k"
-    for name, grid in grids.items():
-        np.testing.assert_allclose(loaded[name].values, grid.values, atol=1e-5)
-        np.testing.assert_allclose(loaded[name].origin, grid.origin)
-
-
-def test_a_user_mesh_builds_its_grids_once_into_its_folder(tmp_path):
+def test_a_surface_builds_its_grids_once_into_its_folder(tmp_path):
     mesh = trimesh.creation.box(extents=(0.04, 0.03, 0.02))
     surface, cached = load_or_build_surface(mesh, tmp_path, "block")
     assert not cached and (tmp_path / CACHE_FILE).is_file()
@@ -90,15 +54,6 @@ def test_a_user_mesh_builds_its_grids_once_into_its_folder(tmp_path):
     assert cached
     pts = np.array([[0.0, 0.0, 0.03], [0.05, 0.0, 0.0]])
     np.testing.assert_allclose(again.query(pts).distance, surface.query(pts).distance)
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_builtin_grid_cache_matches_the_mesh(name):
-    obj = objects.load(name)
-    key, _ = load_grids(obj.folder / CACHE_FILE)
-    assert key == grid_key(obj.mesh), (
-        f"objects/{name}/{CACHE_FILE} is stale: delete it and run graspsim score once (or "
-        "graspsim.scoring.distance.load_or_build_surface) to rebuild it, then commit it")
 
 
 def near_points(mesh, n, rng):
@@ -131,15 +86,6 @@ def test_distance_error_against_exact_closest_points_is_bounded(name):
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", ref, q.direction[clear]), -1, 1)))
     assert angle.mean() < 3.0
     np.testing.assert_allclose(np.linalg.norm(q.direction, axis=1), 1.0, atol=1e-9)
-
-
-def test_mesh_distance_agrees_with_trimesh_on_the_coil():
-    obj = objects.load("coil")  # 4508 small triangles, many near-equidistant candidates
-    pts = near_points(obj.mesh, 400, np.random.default_rng(3))
-    _, ours, _ = MeshDistance(obj.mesh).closest(pts)
-    _, exact, _ = trimesh.proximity.closest_point(obj.mesh, pts)
-    assert np.abs(ours - exact).max() < 5e-4
-    assert np.median(np.abs(ours - exact)) < 1e-12
 
 
 def test_touching_points_take_the_inward_normal():

@@ -180,7 +180,7 @@ def test_autograsp_quality_weights_volume_and_epsilon():
     _, _, normals, points = ring(3)
     q = grasp_quality(points, normals, 0.5, np.zeros(3), RADIUS)
     assert q.force_closure
-    expected = -(30.0 * q.volume + 100.0 * q.epsilon)
+    expected = -(30.0 * q.volume + 100.0 * q.gws_epsilon)
     assert autograsp_quality_energy(points, normals, 0.5, np.zeros(3), RADIUS) == pytest.approx(
         expected)
     assert expected < -27.0  # epsilon 0.276 alone gives -27.6

@@ -205,7 +205,7 @@ def test_grasp_metrics_are_keyed_by_the_schema_names_in_order():
     m = grasp_metrics(
         equilateral(centre=COM), COM + [0, 0, -0.08], [0, 0, 1.0], COM, AXES, EXTENTS,
         spread=0.0, proximal=np.full(3, 1.22), distal=np.full(3, 0.42),
-        epsilon=-1.0, wrench_volume=0.0, enclosed_fraction=0.4,
+        gws_epsilon=-1.0, wrench_volume=0.0, enclosed_fraction=0.4,
     )
     assert tuple(m) == METRIC_NAMES
     assert m["equilateralness"] == pytest.approx(1.0)
@@ -222,7 +222,7 @@ def test_grasp_metrics_reject_non_finite_inputs():
         grasp_metrics(
             equilateral(), np.zeros(3), [0, 0, 1.0], COM, AXES, EXTENTS,
             spread=0.0, proximal=np.zeros(3), distal=np.zeros(3),
-            epsilon=np.nan, wrench_volume=0.0, enclosed_fraction=0.0,
+            gws_epsilon=np.nan, wrench_volume=0.0, enclosed_fraction=0.0,
         )
 
 
@@ -260,7 +260,7 @@ def test_random_grasps_give_finite_metrics_within_their_ranges():
             tips, palm, approach, com, axes, extents,
             spread=rng.uniform(-0.2, 3.5), proximal=rng.uniform(-0.1, 2.6, size=3),
             distal=rng.uniform(-0.1, 1.0, size=3),
-            epsilon=rng.choice([-1.0, rng.uniform(0, 1)]), wrench_volume=rng.uniform(0, 2),
+            gws_epsilon=rng.choice([-1.0, rng.uniform(0, 1)]), wrench_volume=rng.uniform(0, 2),
             enclosed_fraction=volume_enclosed(object_points, hand),
         )
         for name, value in m.items():

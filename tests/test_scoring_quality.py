@@ -113,14 +113,14 @@ def test_max_radius():
 def test_cube_generators_have_epsilon_one_and_volume_eight():
     cube = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
     q = wrench_space_quality(cube)
-    assert q.epsilon == pytest.approx(1.0, abs=1e-9)
+    assert q.gws_epsilon == pytest.approx(1.0, abs=1e-9)
     assert q.volume == pytest.approx(8.0, rel=1e-9)
 
 
 def test_octahedron_generators_have_epsilon_one_over_root_three():
     octahedron = np.vstack([np.eye(3), -np.eye(3)])
     q = wrench_space_quality(octahedron)
-    assert q.epsilon == pytest.approx(1.0 / np.sqrt(3.0), abs=1e-9)
+    assert q.gws_epsilon == pytest.approx(1.0 / np.sqrt(3.0), abs=1e-9)
     assert q.volume == pytest.approx(4.0 / 3.0, rel=1e-9)
 
 
@@ -128,7 +128,7 @@ def test_origin_outside_or_on_the_boundary_is_no_force_closure():
     cube = np.array(list(itertools.product([0.0, 1.0], repeat=3)))  # origin is a vertex
     assert wrench_space_quality(cube) == NO_FORCE_CLOSURE
     assert wrench_space_quality(cube + 0.5) == NO_FORCE_CLOSURE  # origin outside
-    assert wrench_space_quality(cube - 0.5).epsilon == pytest.approx(0.5, abs=1e-9)
+    assert wrench_space_quality(cube - 0.5).gws_epsilon == pytest.approx(0.5, abs=1e-9)
 
 
 # --- the hand-solved grasps -----------------------------------------------------------------
@@ -143,7 +143,7 @@ def test_three_contacts_120_degrees_apart_match_independent_epsilon(mu):
                                atol=1e-12)
     q = grasp_quality(points, normals, mu, ORIGIN, RADIUS)
     assert q.force_closure
-    assert q.epsilon == pytest.approx(polar_vertex_epsilon(by_hand), abs=1e-8)
+    assert q.gws_epsilon == pytest.approx(polar_vertex_epsilon(by_hand), abs=1e-8)
     assert q.volume > 0.0
 
 
@@ -152,7 +152,7 @@ def test_three_contacts_epsilon_value_at_mu_half():
     points, normals = equator_contacts(3)
     eps_independent = polar_vertex_epsilon(hand_built_equator_wrenches(0.5))
     assert eps_independent == pytest.approx(0.2759251557, abs=1e-9)
-    assert grasp_quality(points, normals, 0.5, ORIGIN, RADIUS).epsilon == pytest.approx(
+    assert grasp_quality(points, normals, 0.5, ORIGIN, RADIUS).gws_epsilon == pytest.approx(
         eps_independent, abs=1e-8)
 
 
@@ -162,7 +162,7 @@ def test_three_contacts_force_only_epsilon_is_mu(mu):
     (|f_z| <= mu), so epsilon <= mu; vertex enumeration confirms it is the nearest facet."""
     points, normals = equator_contacts(3)
     q = grasp_quality(points, normals, mu, force_only=True)
-    assert q.epsilon == pytest.approx(mu, abs=1e-8)
+    assert q.gws_epsilon == pytest.approx(mu, abs=1e-8)
     assert polar_vertex_epsilon(hand_built_equator_wrenches(mu, True)) == pytest.approx(mu)
 
 
@@ -170,7 +170,7 @@ def test_support_function_never_falls_below_epsilon():
     """h(u) = max_j u . w_j >= epsilon for every unit u (the ball lies inside the hull)."""
     points, normals = equator_contacts(3)
     generators = grasp_wrench_space(points, normals, 0.5, ORIGIN, RADIUS)
-    eps = grasp_quality(points, normals, 0.5, ORIGIN, RADIUS).epsilon
+    eps = grasp_quality(points, normals, 0.5, ORIGIN, RADIUS).gws_epsilon
     u = np.random.default_rng(1).normal(size=(20000, 6))
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     assert np.min(np.max(u @ generators.T, axis=1)) >= eps - 1e-9
@@ -189,14 +189,14 @@ def test_linf_contains_l1_and_matches_full_minkowski_enumeration():
     points, normals = equator_contacts(3)
     q1 = grasp_quality(points, normals, 0.5, ORIGIN, RADIUS)
     qinf = grasp_quality(points, normals, 0.5, ORIGIN, RADIUS, norm="Linf")
-    assert qinf.epsilon >= q1.epsilon and qinf.volume >= q1.volume
+    assert qinf.gws_epsilon >= q1.gws_epsilon and qinf.volume >= q1.volume
     # GraspIt!'s enumeration: every choice of (nothing or one edge) per contact, (8 + 1)^3 sums.
     w = contact_wrenches(points, normals, 0.5, ORIGIN, RADIUS)
     options = [np.vstack([np.zeros((1, 6)), c]) for c in w]
     full = np.array([a + b + c for a, b, c in itertools.product(*options)])
     q_full = wrench_space_quality(full)
     # 729 points with many coplanar: qhull's joggle (QJ) moves facets by ~1e-8 here.
-    assert qinf.epsilon == pytest.approx(q_full.epsilon, abs=1e-7)
+    assert qinf.gws_epsilon == pytest.approx(q_full.gws_epsilon, abs=1e-7)
     assert qinf.volume == pytest.approx(q_full.volume, rel=1e-6)
     assert linf_wrench_space(w).shape[0] <= full.shape[0]
 
@@ -224,7 +224,7 @@ def test_degenerate_contact_sets_give_no_force_closure(case, norm, force_only):
             assert q.force_closure  # opposed friction cones resist every force (not torque)
         else:
             assert q == NO_FORCE_CLOSURE, (case, mu)
-        assert np.isfinite(q.epsilon) and np.isfinite(q.volume)
+        assert np.isfinite(q.gws_epsilon) and np.isfinite(q.volume)
 
 
 def test_coplanar_frictionless_contacts_give_flat_wrench_space():
@@ -253,11 +253,11 @@ def test_random_grasps_have_finite_quality_within_range():
         mu = rng.uniform(0.0, 1.0, size=k)
         generators = l1_wrench_space(contact_wrenches(points, normals, mu, ORIGIN, RADIUS))
         q = grasp_quality(points, normals, mu, ORIGIN, RADIUS)
-        assert np.isfinite(q.epsilon) and np.isfinite(q.volume)
+        assert np.isfinite(q.gws_epsilon) and np.isfinite(q.volume)
         if q.force_closure:
             closures += 1
             bound = np.max(np.linalg.norm(generators, axis=1))
-            assert 0.0 < q.epsilon <= bound
+            assert 0.0 < q.gws_epsilon <= bound
             assert 0.0 < q.volume <= np.pi**3 / 6 * bound**6  # the 6-ball of that radius
         else:
             assert q == NO_FORCE_CLOSURE

@@ -82,12 +82,12 @@ def assert_in_ranges(result):
     assert e["guided_potential_quality"] == (
         e["potential_quality"] if e["potential_quality"] < 0.0 else e["contact"])
     assert e["autograsp_quality"] <= 0.0
-    assert np.isfinite(result.epsilon) and np.isfinite(result.volume)
-    assert result.epsilon == -1.0 or result.epsilon > 0.0
+    assert np.isfinite(result.gws_epsilon) and np.isfinite(result.volume)
+    assert result.gws_epsilon == -1.0 or result.gws_epsilon > 0.0
     assert result.volume >= 0.0
     assert e["autograsp_quality"] == pytest.approx(
-        -(30.0 * result.volume + 100.0 * max(result.epsilon, 0.0)))
-    assert result.metrics["epsilon"] == max(result.epsilon, 0.0)
+        -(30.0 * result.volume + 100.0 * max(result.gws_epsilon, 0.0)))
+    assert result.metrics["epsilon"] == max(result.gws_epsilon, 0.0)
     assert result.metrics["wrench_volume"] == result.volume
     assert result.contact_distances_mm.shape == (19,)
     assert np.all(np.isfinite(result.contact_distances_mm))
@@ -105,9 +105,9 @@ def can_wrap():
 def test_reference_wrap_holds_with_force_closure(can_wrap):
     assert_in_ranges(can_wrap)
     assert can_wrap.n_contacts >= 3
-    assert can_wrap.epsilon > 0.0 and can_wrap.volume > 0.0
+    assert can_wrap.gws_epsilon > 0.0 and can_wrap.volume > 0.0
     assert can_wrap.energies["autograsp_quality"] < 0.0
-    assert set(can_wrap.to_dict()) >= {"energies", "epsilon", "volume", "metrics",
+    assert set(can_wrap.to_dict()) >= {"energies", "gws_epsilon", "volume", "metrics",
                                        "diagnostics"}
 
 
@@ -129,7 +129,7 @@ def test_a_grasp_touching_nothing_has_finite_no_closure_values():
     result = score(reference_grasp("soda_can", "beside"))
     assert_in_ranges(result)
     assert result.n_contacts == 0
-    assert result.epsilon == -1.0 and result.volume == 0.0
+    assert result.gws_epsilon == -1.0 and result.volume == 0.0
     assert result.energies["autograsp_quality"] == 0.0
     np.testing.assert_allclose(result.fingertip_points, result.closed.fingertips, atol=1e-9)
 

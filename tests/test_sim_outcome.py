@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from graspsim.sim import ShakeConfig
-from graspsim.sim.outcome import evaluate
+from graspsim.sim.outcome import judge_trial
 from graspsim.sim.trajectory import segments, timeline
 
 CONFIG = ShakeConfig()
@@ -46,7 +46,7 @@ def record(lift_ok=True):
 
 def outcome(data):
     t = np.arange(LINE.steps) * LINE.dt
-    return evaluate(sensor, t, data, np.zeros((LINE.steps, 3)), 0.0, LINE, CONFIG, {}, LINKS)
+    return judge_trial(sensor, t, data, np.zeros((LINE.steps, 3)), 0.0, LINE, CONFIG, {}, LINKS)
 
 
 def test_a_held_object_is_a_success_with_no_failure_fields():

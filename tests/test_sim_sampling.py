@@ -11,7 +11,7 @@ from graspsim.errors import ConfigError
 from graspsim.sim import ShakeConfig, TrialRunner, check_grasp, plausible, shake_scene
 from graspsim.sim.closed import ClosedGrasp
 from graspsim.sim.grasp import Grasp
-from graspsim.sim.sampling import GraspSampler, SamplerConfig, SamplingError
+from graspsim.sim.sampling import SPREAD_PRESET_KEYS, GraspSampler, SamplerConfig, SamplingError
 
 
 def _sampler(name, **config):
@@ -80,7 +80,7 @@ def test_sampler_config_refuses_bad_values_and_an_impossible_budget():
     with pytest.raises(ConfigError, match="min_elevation: must be >= 0"):
         SamplerConfig(min_elevation=-10.0)
     with pytest.raises(ConfigError, match="probabilities"):
-        SamplerConfig(preshapes=((0.0, 0.8), (60.0, 0.5)))
+        SamplerConfig(spreads=((0.0, 0.8), (60.0, 0.5)))
     with pytest.raises(ConfigError, match=r"\[sampler\] require_antipodal: expected true or"):
         SamplerConfig(require_antipodal="no")
     with pytest.raises(ConfigError, match=r"\[sampler\] approach_jitter: expected a finite"):
@@ -88,7 +88,7 @@ def test_sampler_config_refuses_bad_values_and_an_impossible_budget():
     with pytest.raises(ConfigError, match=r"\[sampler\] max_attempts: expected a whole"):
         SamplerConfig.from_dict({"max_attempts": 2.5})
     cfg = SamplerConfig.from_dict({"preshapes": [[0, 0.5]], "curl_range": [0.2, 0.4]})
-    assert cfg.preshapes == ((0.0, 0.5),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
+    assert cfg.spreads == ((0.0, 0.5),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
     sampler = _sampler("cd_case", max_attempts=1, min_elevation=0.0, max_elevation=0.0)
     with pytest.raises(SamplingError, match="no acceptable grasp of cd_case in 1 candidates"):
         sampler.sample(np.random.default_rng(0))
@@ -102,7 +102,23 @@ def test_plausible_is_the_default_and_broad_is_kept():
     with pytest.raises(ConfigError, match="min_width"):
         SamplerConfig(min_width=0.3, max_width=0.2)
     cfg = SamplerConfig.from_dict({"wrap_preshapes": [[0, 1.0]]})
-    assert cfg.wrap_preshapes == ((0.0, 1.0),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
+    assert cfg.wrap_spreads == ((0.0, 1.0),) and SamplerConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_spread_presets_keep_their_toml_keys_and_take_the_attribute_names_too():
+    """``preshapes`` & co. are the TOML keys (to_dict writes them: the config hash stays);
+    the attribute names ``spreads`` & co. are accepted as well, one of the two per setting."""
+    default = SamplerConfig().to_dict()
+    assert {"preshapes", "wrap_preshapes", "end_preshapes"} <= set(default)
+    assert not set(SPREAD_PRESET_KEYS.values()) & set(default)
+    by_key = SamplerConfig.from_dict({"end_preshapes": [[30, 0.5]]})
+    by_attribute = SamplerConfig.from_dict({"end_spreads": [[30, 0.5]]})
+    assert by_key == by_attribute and by_key.end_spreads == ((30.0, 0.5),)
+    assert by_key.to_dict()["end_preshapes"] == [[30.0, 0.5]]
+    with pytest.raises(ConfigError, match="one setting"):
+        SamplerConfig.from_dict({"preshapes": [[0, 0.5]], "spreads": [[0, 0.5]]})
+    with pytest.raises(ConfigError, match=r"sampler preshapes \(spreads\) must be"):
+        SamplerConfig(spreads=((0.0, 1.5),))
 
 
 def _approaches(name, n=40, seed=0):

@@ -118,7 +118,7 @@ def test_a_user_hand_shakes_scores_and_labels_a_small_dataset(hands_dir, tmp_pat
     scored = score(result.closed)
     for name in METRIC_NAMES:
         assert np.isfinite(scored.metrics[name]) == (name in USER_HAND_METRICS), name
-    assert all(np.isfinite(v) for v in scored.energies.values()) and scored.epsilon > 0
+    assert all(np.isfinite(v) for v in scored.energies.values()) and scored.gws_epsilon > 0
     config = GenerateConfig.from_dict({"dataset": {
         "name": "user", "objects": ["soda_can"], "grasps_per_object": 2, "trials": 2,
         "seed": 0, "hand": NAME}})

@@ -1,27 +1,16 @@
-"""What MuJoCo simulates: the object library and the Barrett hand."""
+"""What MuJoCo simulates: the object library and the Barrett hand.
 
-from graspsim.assets.hand import (
-    FINGER_CLOSE,
-    BarrettHand,
-    HandConfiguration,
-    WristSingularityError,
-)
-from graspsim.assets.hand import load_model as load_hand
-from graspsim.assets.kinematics import HandKinematics, VirtualContacts
-from graspsim.assets.objects import ObjectModel, build_user_mesh
-from graspsim.assets.objects import build as build_object
-from graspsim.assets.objects import load as load_object
+The names below are loaded on first use (:mod:`graspsim.lazy`), so that the MuJoCo-free
+modules (the object meshes, ``geometry``, ``mesh_distance``, ``sdf``, ``barrett``) can be
+imported without loading MuJoCo.
+"""
 
-__all__ = [
-    "FINGER_CLOSE",
-    "BarrettHand",
-    "HandConfiguration",
-    "HandKinematics",
-    "VirtualContacts",
-    "WristSingularityError",
-    "load_hand",
-    "ObjectModel",
-    "build_object",
-    "build_user_mesh",
-    "load_object",
-]
+from graspsim.lazy import lazy_package
+
+__all__ = lazy_package(__name__, {
+    "graspsim.assets.hand": ("FINGER_CLOSE", "BarrettHand", "HandConfiguration",
+                             "WristSingularityError", ("load_hand", "load_model")),
+    "graspsim.assets.kinematics": ("HandKinematics", "VirtualContacts"),
+    "graspsim.assets.objects": ("ObjectModel", ("build_object", "build"), "build_user_mesh",
+                                ("load_object", "load")),
+})

@@ -52,10 +52,12 @@ class ObjectSpec:
 
     @property
     def friction(self) -> float:
+        """MuJoCo sliding friction of the object's material against the hand's pads."""
         return PAD_FRICTION[self.material]
 
     @property
     def graspit_mu(self) -> float:
+        """GraspIt!'s friction coefficient of the object's GraspIt! material."""
         return GRASPIT_MU[self.graspit_material]
 
 

@@ -55,9 +55,11 @@ class DecompositionParams:
     seed: int = 0
 
     def as_dict(self) -> dict:
+        """Every parameter (the build cache's key)."""
         return dataclasses.asdict(self)
 
     def coacd_kwargs(self) -> dict:
+        """The parameters ``coacd.run_coacd`` takes (graspsim's own steps left out)."""
         kwargs = self.as_dict()
         kwargs.pop("max_hull_vertices")
         kwargs.pop("hull_keep")
@@ -65,6 +67,7 @@ class DecompositionParams:
 
 
 def coacd_version() -> str:
+    """The installed CoACD's version (part of the build cache's key)."""
     return metadata.version("coacd")
 
 

@@ -40,6 +40,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from graspsim.assets.barrett import (  # noqa: F401  (re-exported: the hand's public face)
+    DISTAL_LIMIT,
+    FINGERS,
+    PROXIMAL_LIMIT,
+    SPREAD_LIMIT,
+)
 from graspsim.assets.kinematics import (
     FINGERTIP_SITES,
     LINK_GEOMS,
@@ -52,27 +58,24 @@ from graspsim.assets.mounted import (  # noqa: F401  (re-exported: the hand's pu
     LinkGeom,
     MountedHand,
     WristSingularityError,
+)
+from graspsim.errors import GraspsimError
+from graspsim.paths import MODELS_DIR
+from graspsim.rotations import (  # noqa: F401  (re-exported: the wrist's angles and poses)
     euler_xyz_to_mat,
     mat_to_euler_xyz,
     pose_matrix,
 )
-from graspsim.errors import GraspsimError
-from graspsim.paths import MODELS_DIR
 
 BARRETT_DIR: Path = MODELS_DIR / "barrett"
 BARRETT_XML: Path = BARRETT_DIR / "barrett.xml"
 SCENE_XML: Path = BARRETT_DIR / "scene.xml"
 
-FINGERS = ("f1", "f2", "f3")
 SPREAD_JOINTS = ("f1_spread", "f2_spread")
-PROXIMAL_JOINTS = ("f1_prox", "f2_prox", "f3_prox")
-DISTAL_JOINTS = ("f1_dist", "f2_dist", "f3_dist")
+PROXIMAL_JOINTS = tuple(f"{f}_prox" for f in FINGERS)
+DISTAL_JOINTS = tuple(f"{f}_dist" for f in FINGERS)
 ACTUATORS = WRIST_JOINTS + ("spread",) + FINGERS
 
-#: Joint limits, rad (barrett.xml; reference/barrett-hand.md): spread, proximal, distal.
-SPREAD_LIMIT: tuple[float, float] = (0.0, float(np.pi))
-PROXIMAL_LIMIT: tuple[float, float] = (0.0, 2.44)
-DISTAL_LIMIT: tuple[float, float] = (0.0, 0.84)
 #: Finger command that closes a finger fully with full squeeze (the top of the ctrlrange).
 FINGER_CLOSE = 2.5
 #: Distal/proximal ratio while a finger closes freely (GraspIt!'s d/3 coupling).

@@ -16,8 +16,8 @@ from graspsim.assets.hand import (
     FINGER_CLOSE,
     FINGERS,
     BarrettHand,
-    pose_matrix,
 )
+from graspsim.rotations import mj_mat_to_quat, pose_matrix
 
 #: Palm-down grasp pose used by the tracking measurement: palm face 1 cm above a box's top.
 PALM_DOWN = (0.0, 1.0, 0.0, 0.0)
@@ -31,12 +31,6 @@ def warnings_raised(data: mujoco.MjData) -> dict[str, int]:
 
 def _hand_spec() -> mujoco.MjSpec:
     return mujoco.MjSpec.from_file(str(BARRETT_XML))
-
-
-def _quat_from_columns(x, y, z) -> np.ndarray:
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.column_stack([x, y, z]).ravel())
-    return quat
 
 
 def free_closing(duration: float = 1.6, options=None) -> dict:
@@ -106,8 +100,9 @@ def fingertip_force(finger: str = "f3", contact_angle: float = 0.6, duration: fl
 
     spec = _hand_spec()
     half = 0.02
+    facing = np.column_stack([normal, side, np.cross(normal, side)])  # block x along normal
     block = spec.worldbody.add_body(name="block", pos=point + normal * half,
-                                    quat=_quat_from_columns(normal, side, np.cross(normal, side)))
+                                    quat=mj_mat_to_quat(facing))
     block.add_geom(name="block", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.03, 0.03])
     m = spec.compile()
     if options is not None:

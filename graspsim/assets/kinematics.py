@@ -21,6 +21,9 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
+from graspsim.assets.barrett import FINGERS
+from graspsim.rotations import axis_rotation, mj_quat_to_mat
+
 #: Hand bodies in chain order; each after the palm has one hinge joint.
 BODIES = (
     "palm",
@@ -38,12 +41,12 @@ BODY_JOINTS = (
 #: GraspIt!'s 19 Barrett virtual contacts, in graspsim's order: per finger two proximal-pad
 #: contacts, two distal-pad contacts and the fingertip contact, then the four palm contacts.
 VIRTUAL_CONTACT_SITES = tuple(
-    [f"vc_{f}_{part}" for f in ("f1", "f2", "f3")
+    [f"vc_{f}_{part}" for f in FINGERS
      for part in ("prox_0", "prox_1", "dist_0", "dist_1", "tip")]
     + [f"vc_palm_{i}" for i in range(4)]
 )
 #: Fingertip sites: the end of each distal link on its axis (GraspIt!'s distal DH frame origin).
-FINGERTIP_SITES = ("f1_tip", "f2_tip", "f3_tip")
+FINGERTIP_SITES = tuple(f"{f}_tip" for f in FINGERS)
 #: Collision geoms of the hand's links (primitives, MuJoCo group 3).
 LINK_GEOMS = (
     "palm_plate", "palm_body", "f3_knuckle",
@@ -51,20 +54,6 @@ LINK_GEOMS = (
     "f2_knuckle", "f2_proximal", "f2_distal",
     "f3_proximal", "f3_distal",
 )
-
-
-def _quat_to_mat(q: np.ndarray) -> np.ndarray:
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(q, dtype=float))
-    return mat.reshape(3, 3)
-
-
-def _axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) about unit ``axis`` (3,) by ``angle`` (n,) rad (Rodrigues)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s = np.sin(angle)[:, None, None]
-    c = np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
 @dataclass(frozen=True)
@@ -117,7 +106,7 @@ class HandKinematics:
         for i, (name, joint) in enumerate(zip(BODIES, BODY_JOINTS, strict=True)):
             body = model.body(prefix + name)
             offsets[i] = np.eye(4)
-            offsets[i, :3, :3] = _quat_to_mat(body.quat)
+            offsets[i, :3, :3] = mj_quat_to_mat(body.quat)
             offsets[i, :3, 3] = body.pos
             if joint is None:
                 continue
@@ -136,7 +125,7 @@ class HandKinematics:
                 bname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(element.bodyid[0]))
                 bodies.append(index[bname[len(prefix):]])
                 pos.append(np.array(element.pos))
-                mats.append(_quat_to_mat(element.quat))
+                mats.append(mj_quat_to_mat(element.quat))
             return np.array(bodies), np.array(pos), np.array(mats)
 
         site_body, site_pos, site_mat = placed(VIRTUAL_CONTACT_SITES, "site")
@@ -175,7 +164,7 @@ class HandKinematics:
         frames[:, 0] = pose
         for i in range(1, len(BODIES)):
             local = np.broadcast_to(self.offsets[i], (n, 4, 4)).copy()
-            local[:, :3, :3] = self.offsets[i, :3, :3] @ _axis_angle(self.axes[i], angles[:, i])
+            local[:, :3, :3] = self.offsets[i, :3, :3] @ axis_rotation(self.axes[i], angles[:, i])
             frames[:, i] = frames[:, self.parents[i]] @ local
         return frames
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from graspsim.assets.kinematics import VirtualContacts
 from graspsim.errors import GraspsimError
+from graspsim.rotations import mat_to_euler_xyz, mj_mat_to_quat, pose_matrix
 
 WRIST_JOINTS = ("wrist_x", "wrist_y", "wrist_z", "wrist_rx", "wrist_ry", "wrist_rz")
 #: Wrist pitch |wrist_ry| beyond which the X-Y'-Z'' angles are too near their singularity.
@@ -29,45 +30,6 @@ MAX_WRIST_PITCH = np.deg2rad(80.0)
 
 class WristSingularityError(GraspsimError, ValueError):
     """A wrist pose whose X-Y'-Z'' angles relative to the mount are near the 90-degree pitch."""
-
-
-# -- rotations -----------------------------------------------------------------------------------
-
-def euler_xyz_to_mat(angles) -> np.ndarray:
-    """Rotation Rx(a) Ry(b) Rz(c) for angles (..., 3) rad: (..., 3, 3)."""
-    a, b, c = np.moveaxis(np.asarray(angles, dtype=float), -1, 0)
-    sa, ca, sb, cb, sc, cc = np.sin(a), np.cos(a), np.sin(b), np.cos(b), np.sin(c), np.cos(c)
-    return np.stack([
-        np.stack([cb * cc, -cb * sc, sb], -1),
-        np.stack([ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb], -1),
-        np.stack([sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb], -1),
-    ], -2)
-
-
-def mat_to_euler_xyz(mat) -> np.ndarray:
-    """Inverse of :func:`euler_xyz_to_mat`: (..., 3, 3) -> (..., 3) rad, pitch in [-pi/2, pi/2]."""
-    mat = np.asarray(mat, dtype=float)
-    a = np.arctan2(-mat[..., 1, 2], mat[..., 2, 2])
-    b = np.arcsin(np.clip(mat[..., 0, 2], -1.0, 1.0))
-    c = np.arctan2(-mat[..., 0, 1], mat[..., 0, 0])
-    return np.stack([a, b, c], -1)
-
-
-def pose_matrix(position, quat) -> np.ndarray:
-    """4x4 pose from a position (3,) metres and a unit quaternion (4,) w, x, y, z."""
-    pose = np.eye(4)
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
-    pose[:3, :3] = mat.reshape(3, 3)
-    pose[:3, 3] = position
-    return pose
-
-
-def quat_of(mat: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a (3, 3) rotation, by MuJoCo."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(mat, dtype=float).ravel())
-    return quat
 
 
 @dataclass(frozen=True)
@@ -140,7 +102,7 @@ class MountedHand:
         """Move the wrist mount to ``pose`` (4, 4) world metres by editing model.body_pos/quat."""
         local = np.linalg.solve(self._parent_pose(), np.asarray(pose, dtype=float))
         self.model.body_pos[self.palm_id] = local[:3, 3]
-        self.model.body_quat[self.palm_id] = quat_of(local[:3, :3])
+        self.model.body_quat[self.palm_id] = mj_mat_to_quat(local[:3, :3])
 
     def wrist_qpos(self, pose) -> np.ndarray:
         """Wrist joint values that put the palm frame at ``pose``: (..., 4, 4) -> (..., 6).

@@ -10,9 +10,11 @@ One folder per object, in the MuJoCo Menagerie manner::
       model.xml             the body for composing scenes (no joint; see object_mjcf.py)
       scene.xml             the object resting on a floor, for the viewer
       README.md             the derivation log
-      grasps.json           reference grasps, chosen by people (kept across rebuilds)
-      sdf.npz               distance grids for scoring (graspsim.scoring.distance; kept across
-                            rebuilds, keyed by the mesh's digest so a changed mesh rebuilds them)
+      grasps.json           reference grasps, chosen by people (kept across rebuilds), and
+      grasps_<hand>.json    those of the other hands (grasps_parallel_jaw.json)
+      sdf.npz               signed-distance grids for scoring (graspsim.assets.sdf), built with
+                            the object and kept across rebuilds, keyed by the mesh's digest so a
+                            changed mesh rebuilds them
 
 The nine thesis objects live in the repository's ``objects/``; user meshes built with
 ``graspsim objects build PATH --mass KG`` go to :func:`graspsim.paths.user_objects_dir`.
@@ -37,7 +39,7 @@ import numpy as np
 import trimesh
 
 from graspsim import __version__
-from graspsim.assets import geometry, object_mjcf, physical
+from graspsim.assets import geometry, object_mjcf, physical, sdf
 from graspsim.assets.catalog import CATALOG, PAD_FRICTION, RISER_NOTE, ObjectSpec
 from graspsim.assets.decompose import (
     coacd_version,
@@ -56,8 +58,10 @@ FORMAT_VERSION = 1
 MAX_EXTENT_M = 2.0
 #: Smallest volume (m^3) accepted: 1 cm^3.
 MIN_VOLUME_M3 = 1e-6
-#: Files of an object folder written by people, not by the build, kept across rebuilds.
-PRESERVED_FILES = ("grasps.json", "sdf.npz")
+#: Files (glob patterns) of an object folder kept across rebuilds: the reference grasps of each
+#: hand (written by people) and the distance grids (a cache with its own key, refreshed by the
+#: build when stale).
+PRESERVED_FILES = ("grasps.json", "grasps_*.json", sdf.CACHE_FILE)
 VERTEX_DECIMALS = 7  # vertices rounded to 0.1 micron, so the mesh (and its hash) is reproducible
 
 
@@ -100,6 +104,7 @@ class ObjectModel:
 
     @property
     def scene(self) -> Path:
+        """Path of ``scene.xml``, the object resting on a floor, for the viewer."""
         return self.folder / "scene.xml"
 
     @functools.cached_property
@@ -160,10 +165,12 @@ def read_object(folder: Path) -> ObjectModel:
 
 
 def builtin_names() -> list[str]:
+    """The nine thesis objects' names, in the catalog's order."""
     return list(CATALOG)
 
 
 def user_names() -> list[str]:
+    """Names of the built user objects in :func:`graspsim.paths.user_objects_dir`, sorted."""
     root = user_objects_dir()
     if not root.is_dir():
         return []
@@ -283,12 +290,16 @@ def _build_lock(root: Path, name: str):
 
 
 def build(name: str, root: Path | None = None, mesh: trimesh.Trimesh | None = None,
-          spec: ObjectSpec | None = None, force: bool = False) -> tuple[ObjectModel, dict]:
+          spec: ObjectSpec | None = None, force: bool = False,
+          grids: bool = True) -> tuple[ObjectModel, dict]:
     """Build (or reuse) object ``name`` into ``root/name``; return (model, build report).
 
     For a built-in name the mesh and spec come from the catalog. A user object passes its prepared
     ``mesh`` and ``spec``. Everything is written to a temporary folder and moved into place at the
-    end, so a failure leaves the previous build (or nothing) untouched.
+    end, so a failure leaves the previous build (or nothing) untouched. With ``grids`` the
+    object's distance grids (``sdf.npz``, :func:`graspsim.assets.sdf.refresh_grids`) are built
+    when missing or stale, a cached build included (seconds to a minute; the report's
+    ``grids_cached``, None without ``grids``: then the first distance query builds them).
     """
     if spec is None and name not in CATALOG:
         raise UnknownObjectError(f"unknown object {name!r}: built-in objects are "
@@ -296,11 +307,11 @@ def build(name: str, root: Path | None = None, mesh: trimesh.Trimesh | None = No
     builtin = name in CATALOG and mesh is None
     lock_root = Path(root) if root is not None else (OBJECTS_DIR if builtin else user_objects_dir())
     with _build_lock(lock_root, name):
-        return _build(name, root, mesh, spec, force)
+        return _build(name, root, mesh, spec, force, grids)
 
 
 def _build(name: str, root: Path | None, mesh: trimesh.Trimesh | None, spec: ObjectSpec | None,
-           force: bool) -> tuple[ObjectModel, dict]:
+           force: bool, grids: bool) -> tuple[ObjectModel, dict]:
     start = time.perf_counter()
     if spec is None:
         if name not in CATALOG:
@@ -320,7 +331,9 @@ def _build(name: str, root: Path | None, mesh: trimesh.Trimesh | None, spec: Obj
         except json.JSONDecodeError:
             meta = {}
         if meta.get("build_key") == key and all((folder / f).is_file() for f in meta["parts"]):
+            grids_cached = sdf.refresh_grids(mesh, folder, name) if grids else None
             report = {"name": name, "cached": True, "coacd_cached": True,
+                      "grids_cached": grids_cached,
                       "seconds": round(time.perf_counter() - start, 3)}
             return read_object(folder), report
 
@@ -332,9 +345,11 @@ def _build(name: str, root: Path | None, mesh: trimesh.Trimesh | None, spec: Obj
     try:
         tmp.mkdir()
         _write_folder(tmp, name, mesh, spec, parts, dkey, coacd_seconds, key, builtin)
-        for keep in PRESERVED_FILES:  # hand-written files live beside the generated ones
-            if (folder / keep).is_file():
-                shutil.copy2(folder / keep, tmp / keep)
+        for pattern in PRESERVED_FILES:
+            for keep in folder.glob(pattern):
+                if keep.is_file():
+                    shutil.copy2(keep, tmp / keep.name)
+        grids_cached = sdf.refresh_grids(mesh, tmp, name) if grids else None
         old = root / f".{name}.old-{os.getpid()}"
         if folder.exists():
             folder.rename(old)
@@ -344,7 +359,7 @@ def _build(name: str, root: Path | None, mesh: trimesh.Trimesh | None, spec: Obj
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     report = {"name": name, "cached": False, "coacd_cached": coacd_cached,
-              "coacd_seconds": round(coacd_seconds, 3),
+              "coacd_seconds": round(coacd_seconds, 3), "grids_cached": grids_cached,
               "seconds": round(time.perf_counter() - start, 3)}
     return read_object(folder), report
 
@@ -419,15 +434,15 @@ def _readme(spec: ObjectSpec, meta: dict, n_faces: int) -> str:
 
 def build_user_mesh(path: str | os.PathLike, mass: float, name: str | None = None,
                     scale: float = 1.0, material: str = "plastic", root: Path | None = None,
-                    force: bool = False) -> tuple[ObjectModel, dict]:
+                    force: bool = False, grids: bool = True) -> tuple[ObjectModel, dict]:
     """Run a user's mesh file through the same pipeline as the built-in objects.
 
     path : a mesh file (:data:`~graspsim.assets.mesh_input.MESH_FORMATS`: OBJ, STL, PLY, GLB/GLTF,
     OFF), read by :func:`~graspsim.assets.mesh_input.read_mesh` (texture seams merged, materials
     ignored) and :func:`~graspsim.assets.mesh_input.single_body` (loose fragments dropped, two
-    solids refused); mass : kg; scale : factor to metres.
+    solids refused); mass : kg; scale : factor to metres; grids : as for :func:`build`.
     """
-    return build_user_object(user_object(path, mass, name, scale, material), root, force)
+    return build_user_object(user_object(path, mass, name, scale, material), root, force, grids)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -471,8 +486,9 @@ def user_object(path: str | os.PathLike, mass: float, name: str | None = None,
     return UserObject(name, mesh, spec, tuple(notes))
 
 
-def build_user_object(obj: UserObject, root: Path | None = None,
-                      force: bool = False) -> tuple[ObjectModel, dict]:
+def build_user_object(obj: UserObject, root: Path | None = None, force: bool = False,
+                      grids: bool = True) -> tuple[ObjectModel, dict]:
     """Build (or reuse) a prepared :class:`UserObject`; (model, build report with its notes)."""
-    model, report = build(obj.name, root=root, mesh=obj.mesh, spec=obj.spec, force=force)
+    model, report = build(obj.name, root=root, mesh=obj.mesh, spec=obj.spec, force=force,
+                          grids=grids)
     return model, {**report, "input_notes": list(obj.notes)}

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from graspsim.rotations import rotation_between
+
 
 def inertia_about_com(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray]:
     """(com (3,), inertia (3, 3)) of a uniform solid of ``mass`` kg filling ``mesh``.
@@ -68,20 +70,6 @@ def r_max(mesh: trimesh.Trimesh, com: np.ndarray) -> float:
     return float(np.linalg.norm(np.asarray(mesh.vertices) - com, axis=1).max())
 
 
-def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(3, 3) the smallest rotation taking unit vector a to unit vector b."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    v, c = np.cross(a, b), float(np.dot(a, b))
-    if c < -1.0 + 1e-12:  # opposite: turn half way about any perpendicular axis
-        axis = np.cross(a, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(a, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + vx + vx @ vx / (1.0 + c)
-
-
 def resting_pose(points: np.ndarray, com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The stable resting pose on a table (z = 0) nearest to the design orientation.
 
@@ -122,7 +110,7 @@ def resting_pose(points: np.ndarray, com: np.ndarray) -> tuple[np.ndarray, np.nd
             best, best_dot = n, float(n @ down)
     if best is None:  # no face holds the com (cannot happen for a closed hull): keep the design
         best = down
-    rot = _rotation_between(best, down)
+    rot = rotation_between(best, down)
     moved = np.asarray(points) @ rot.T
     c = rot @ com
     pos = np.array([-c[0], -c[1], -moved[:, 2].min()])

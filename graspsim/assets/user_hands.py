@@ -39,8 +39,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from graspsim.assets.mounted import WRIST_JOINTS, MountedHand, quat_of
-from graspsim.errors import ConfigError, GraspsimError
+from graspsim.assets.mounted import WRIST_JOINTS, MountedHand
+from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
+from graspsim.rotations import mj_mat_to_quat
 from graspsim.tomlfile import read_toml
 
 SPEC_KEYS = {"name", "palm", "palm_offset", "actuators", "open", "close", "pads", "fingertips"}
@@ -75,6 +76,7 @@ class UserSpec:
 
     @classmethod
     def read(cls, folder: Path) -> UserSpec:
+        """The spec ``hand add`` wrote into a user hand's ``folder`` (``spec.toml``)."""
         data = read_toml(folder / "spec.toml")
         return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items()})
 
@@ -94,10 +96,7 @@ def read_spec(path: str | Path) -> dict:
         data = read_toml(path)
     except (ConfigError, OSError) as exc:
         raise UserHandError(f"hand spec {path}: {exc}") from exc
-    unknown = sorted(set(data) - SPEC_KEYS)
-    if unknown:
-        raise UserHandError(f"hand spec {path}: unknown keys {unknown}; known keys are "
-                            f"{sorted(SPEC_KEYS)}")
+    refuse_unknown_keys(data, SPEC_KEYS, "keys", UserHandError, where=f"hand spec {path}")
     if not isinstance(data.get("palm"), str):
         raise UserHandError(f"hand spec {path}: palm must name the body or site whose frame is "
                             "the palm frame (+z the approach direction)")
@@ -225,7 +224,7 @@ def _virtual_contacts(wrapper: mujoco.MjSpec, pads) -> list[str]:
         name = f"vc_{pad}"
         wrapper.body(model.body(body).name).add_site(
             name=name, pos=[float(v) for v in local_pos],
-            quat=[float(v) for v in quat_of(frame)], userdata=[VIRTUAL_MU],
+            quat=[float(v) for v in mj_mat_to_quat(frame)], userdata=[VIRTUAL_MU],
             group=4, size=[0.002, 0, 0])
         names.append(name)
     return names
@@ -288,7 +287,7 @@ def add_hand(xml_path: str | Path, spec_path: str | Path, hands_dir: Path | None
     _wrist(wrapper, palm)
     inv = np.linalg.inv(palm_pose)
     mount = palm.add_site(name="hand_mount", pos=list(inv[:3, 3]),
-                          quat=list(quat_of(inv[:3, :3])))
+                          quat=list(mj_mat_to_quat(inv[:3, :3])))
     wrapper.attach(user, site=mount, prefix=HAND_PREFIX)
     for body in wrapper.bodies:
         body.gravcomp = 1

@@ -1,7 +1,10 @@
 """The ``graspsim`` command: a thin layer over the Python API.
 
 Each subcommand lives in its own module of this package and exposes ``register(subparsers)``,
-which adds its parser and sets ``func(args) -> int`` on it. ``main(argv)`` is callable from tests.
+which adds its parser and sets ``func(args) -> int`` on it (:func:`graspsim.cli.common.add_command`:
+the module docstring's paragraphs after the first are the command's ``--help`` description; the
+options several commands take are in :mod:`graspsim.cli.common`). ``main(argv)`` is callable from
+tests.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ COMMAND_MODULES = (
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``graspsim`` parser with every subcommand of :data:`COMMAND_MODULES`."""
     parser = argparse.ArgumentParser(
         prog="graspsim",
         description="Grasp labels from simulated grasp-and-shake trials and GraspIt!-style "

@@ -1,15 +1,18 @@
-"""``graspsim active``: replay the test planner on a labelled dataset, active against random."""
+"""``graspsim active``: replay the test planner on a labelled dataset, active against random.
+
+Replay the ground-truth test planner (graspsim.learn.active) on a labelled dataset: per repeat a
+seeded third of the rows is held out, the budget is spent on the other two thirds (their truth
+revealed only for the grasps chosen), and the region certified at --target with probability
+>= 1 - --delta is scored on the held-out grasps. Active choice runs beside random choice with
+the same budget and the same certification.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
-from pathlib import Path
 
-from graspsim.cli.evaluate import _column_list
-from graspsim.cli.trust import _fraction, add_surrogate_arguments
+from graspsim.cli.common import add_command, add_json, add_out, column_list, fraction, write_results
+from graspsim.cli.trust import add_surrogate_arguments
 from graspsim.errors import ConfigError
 from graspsim.learn.surrogates import default_features
 
@@ -27,43 +30,34 @@ def _counts(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers) -> None:
+    """Add ``graspsim active`` to the command line."""
     from graspsim.learn.active import STRATEGIES
     from graspsim.learn.classifiers import CLASSIFIER_LABELS
 
-    parser = subparsers.add_parser(
-        "active",
-        help="where to test next: replay the test planner on a labelled dataset",
-        description=(
-            "Replay the ground-truth test planner (graspsim.learn.active) on a labelled "
-            "dataset: per repeat a seeded third of the rows is held out, the budget is spent on "
-            "the other two thirds (their truth revealed only for the grasps chosen), and the "
-            "region certified at --target with probability >= 1 - --delta is scored on the "
-            "held-out grasps. Active choice runs beside random choice with the same budget and "
-            "the same certification."
-        ),
-    )
+    parser = add_command(
+        subparsers, "active", cmd_active, __doc__,
+        help="where to test next: replay the test planner on a labelled dataset")
     add_surrogate_arguments(parser, multiple=False)
     parser.add_argument("--budget", type=_counts, required=True,
                         help="ground-truth tests to spend: N, or N1,N2,... for a curve")
     parser.add_argument("--batch", type=int, default=50, help="tests per batch (default 50)")
-    parser.add_argument("--certify-fraction", type=_fraction, default=0.5,
+    parser.add_argument("--certify-fraction", type=fraction, default=0.5,
                         help="share of the budget (and of the pool) kept for certification")
     parser.add_argument("--repeats", type=int, default=20,
                         help="held-out thirds to replay (default 20)")
     parser.add_argument("--classifier", choices=sorted(CLASSIFIER_LABELS), default="local_lr",
                         help="classifier trained on the surrogate (default local_lr)")
-    parser.add_argument("--strategies", type=_column_list, default=("active", "random"),
+    parser.add_argument("--strategies", type=column_list, default=("active", "random"),
                         help=f"comma-separated, of {', '.join(STRATEGIES)} "
                         "(default active,random)")
     parser.add_argument("--bin-size", type=int, default=30, help="kd-tree leaf size (default 30)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, help="folder for active.json and active.md")
-    parser.add_argument("--json", action="store_true",
-                        help="print {\"results\": [...], \"ratios\": [...]} only")
-    parser.set_defaults(func=run)
+    add_out(parser, "folder for active.json and active.md")
+    add_json(parser, 'print {"results": [...], "ratios": [...]} only')
 
 
-def run(args: argparse.Namespace) -> int:
+def cmd_active(args: argparse.Namespace) -> int:
+    """Replay the planner and print (and with --out write) the active table or its JSON."""
     from graspsim.learn.active import STRATEGIES
     from graspsim.learn.active_replay import coverage_ratio, replay_records
     from graspsim.learn.dataset import read_grasps
@@ -88,17 +82,6 @@ def run(args: argparse.Namespace) -> int:
     others = [s for s in args.strategies if s != "active"]
     ratios = ([coverage_ratio(records, b, "active", s, seed=args.seed)
                for s in others for b in args.budget] if "active" in args.strategies else [])
-    document = {"results": records, "ratios": ratios}
     table = "\n".join(active_table(records, ratios)) + "\n"
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        for name, text in (("active.json", json.dumps(document, indent=1)),
-                           ("active.md", table)):
-            with tempfile.NamedTemporaryFile("w", dir=args.out, delete=False) as handle:
-                handle.write(text)
-            os.replace(handle.name, args.out / name)
-    if args.json:
-        print(json.dumps(document))
-    else:
-        print(table, end="")
+    write_results(args, "active", {"results": records, "ratios": ratios}, table)
     return 0

@@ -1,72 +1,45 @@
-"""``graspsim evaluate``: the thesis' precision-filtering experiment on a labelled dataset."""
+"""``graspsim evaluate``: the thesis' precision-filtering experiment on a labelled dataset.
+
+Train the global GP, global LR and local LR on the surrogate label (energy below a threshold),
+calibrate the kd-tree precision filter on a second third with the ground truth (success rate >=
+0.8) and score the test third, over many random splits. Writes Table 4.1, Table A.1 and the
+TPR-at-FPR sweep as Markdown, CSV and JSON.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
+from graspsim.cli.common import add_columns, add_command, add_config, add_json, add_out
 from graspsim.errors import ConfigError
-from graspsim.schema import SURROGATE_COLUMN, TRUTH_COLUMN
-
-
-def _column_list(text: str) -> tuple[str, ...]:
-    names = tuple(name.strip() for name in text.split(","))
-    if not names or any(not name for name in names):
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated column names like a,b,c, got {text!r}"
-        )
-    return names
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "evaluate",
-        help="kd-tree precision-filtered prediction over random splits (thesis ch. 3-4)",
-        description=(
-            "Train the global GP, global LR and local LR on the surrogate label (energy below a "
-            "threshold), calibrate the kd-tree precision filter on a second third with the ground "
-            "truth (success rate >= 0.8) and score the test third, over many random splits. "
-            "Writes Table 4.1, Table A.1 and the TPR-at-FPR sweep as Markdown, CSV and JSON."
-        ),
-    )
-    parser.add_argument(
-        "dataset", metavar="DATASET", type=Path,
-        help="Parquet file, folder of Parquet shards (graspsim generate), or CSV file",
-    )
-    parser.add_argument(
-        "--config", metavar="FILE", type=Path,
-        help="TOML settings ([evaluate] table); default: the thesis' (experiments/evaluate.toml)",
-    )
-    parser.add_argument(
-        "--features", metavar="COL,COL,...", type=_column_list,
-        help="feature columns (default: the eleven metrics of graspsim.schema)",
-    )
-    parser.add_argument(
-        "--surrogate", metavar="COL", default=SURROGATE_COLUMN,
-        help=f"surrogate energy column (default: {SURROGATE_COLUMN})",
-    )
-    parser.add_argument(
-        "--truth", metavar="COL", default=TRUTH_COLUMN,
-        help=f"ground-truth success-rate column (default: {TRUTH_COLUMN})",
-    )
-    parser.add_argument("--out", metavar="DIR", type=Path, required=True, help="output folder")
+    """Add ``graspsim evaluate`` to the command line."""
+    parser = add_command(
+        subparsers, "evaluate", cmd_evaluate, __doc__,
+        help="kd-tree precision-filtered prediction over random splits (thesis ch. 3-4)")
+    add_config(parser, "TOML settings ([evaluate] table); default: the thesis' "
+               "(experiments/evaluate.toml)", metavar="FILE")
+    add_columns(parser, features="feature columns (default: the eleven metrics of "
+                "graspsim.schema)", surrogate="surrogate energy column")
+    add_out(parser, "output folder", required=True, metavar="DIR")
     parser.add_argument(
         "--n-jobs", metavar="N", type=int, default=None,
         help="parallel workers for the splits (overrides the config's n_jobs)",
     )
-    parser.add_argument(
-        "--json", action="store_true", help='print {"results": [...]} as JSON instead of tables'
-    )
-    parser.set_defaults(func=run)
+    add_json(parser, 'print {"results": [...]} as JSON instead of tables')
 
 
-def run(args: argparse.Namespace) -> int:
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Run the experiment, write its report to --out and print its tables (or JSON)."""
     # Imported here so that `graspsim --help` stays fast.
+    from graspsim.jsonfile import json_ready
     from graspsim.learn.config import ExperimentConfig, load_config
     from graspsim.learn.dataset import read_grasps
     from graspsim.learn.experiment import run_experiment
-    from graspsim.learn.tables import check_output_dir, json_ready, thesis_tables, write_report
+    from graspsim.report.tables import check_output_dir, thesis_tables, write_report
 
     config = load_config(args.config) if args.config else ExperimentConfig()
     if args.n_jobs is not None:

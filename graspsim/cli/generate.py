@@ -1,4 +1,10 @@
-"""``graspsim generate``: a dataset of plausible grasps, scored and shaken, as resumable Parquet."""
+"""``graspsim generate``: a dataset of plausible grasps, scored and shaken, as resumable Parquet.
+
+Sample plausible grasps of each object of the config, score them (eleven metrics, GraspIt!
+energies) and shake them (perturbed trials, success rate, label), on local worker processes or a
+Dask cluster. Results are saved as they arrive: run the same command again after an interruption
+(even kill -9) to resume.
+"""
 
 from __future__ import annotations
 
@@ -6,23 +12,20 @@ import argparse
 import json
 import signal
 import sys
-from pathlib import Path
 
+from graspsim.cli.common import add_command, add_config, add_json, add_out, add_quiet, add_workers
 from graspsim.errors import ConfigError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "generate", help="generate a grasp dataset (sample, score, shake) into a Parquet folder",
-        description="Sample plausible grasps of each object of the config, score them (eleven "
-        "metrics, GraspIt! energies) and shake them (perturbed trials, success rate, label), on "
-        "local worker processes or a Dask cluster. Results are saved as they arrive: run the "
-        "same command again after an interruption (even kill -9) to resume.")
-    p.add_argument("--config", type=Path, required=True,
-                   help="TOML config, e.g. experiments/thesis.toml or experiments/quick.toml")
-    p.add_argument("--out", type=Path, required=True, help="dataset folder (created or resumed)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: one per core)")
+def register(subparsers) -> None:
+    """Add ``graspsim generate`` to the command line."""
+    p = add_command(
+        subparsers, "generate", cmd_generate, __doc__,
+        help="generate a grasp dataset (sample, score, shake) into a Parquet folder")
+    add_config(p, "TOML config, e.g. experiments/thesis.toml or experiments/quick.toml",
+               required=True)
+    add_out(p, "dataset folder (created or resumed)", required=True)
+    add_workers(p, "local worker processes (default: one per core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on an existing Dask cluster (dask scheduler / dask worker) instead")
     p.add_argument("--plan-tests", type=int, metavar="N", default=None,
@@ -31,9 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "the other [plan] keys configure it)")
     p.add_argument("--overwrite", action="store_true",
                    help="delete a dataset of another config in --out instead of refusing")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
-    p.set_defaults(func=cmd_generate)
+    add_quiet(p, "no progress line")
+    add_json(p, "print the summary as JSON on stdout")
 
 
 def _interrupt(signum, frame):
@@ -41,8 +43,9 @@ def _interrupt(signum, frame):
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    """Generate or resume the dataset, print its summary (or JSON); 1 if a grasp failed."""
     from graspsim.data import generate, load_config
-    from graspsim.data.progress import format_summary
+    from graspsim.data.summary import format_summary
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {args.workers}")

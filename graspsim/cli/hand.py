@@ -7,15 +7,17 @@ from __future__ import annotations
 import argparse
 import json
 
+from graspsim.cli.common import add_json
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``graspsim hand`` and its actions."""
     parser = subparsers.add_parser("hand", help="the hands (list) and the Barrett model (info)")
     sub = parser.add_subparsers(dest="hand_command", metavar="ACTION", required=True)
     listing = sub.add_parser(
         "list", help="the hands usable on this machine (names for [dataset] hand and --hand)",
         description="The hands graspsim can simulate here: name, number of fingers, source.")
-    listing.add_argument("--json", action="store_true",
-                         help='print {"hands": [{"name", "fingers", "source"}, ...]} only')
+    add_json(listing, 'print {"hands": [{"name", "fingers", "source"}, ...]} only')
     listing.set_defaults(func=cmd_list)
     add = sub.add_parser(
         "add", help="register a user hand: its MJCF and a spec of palm, actuators and pads",
@@ -27,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "~/.local/share/graspsim/hands/NAME; nothing is written when a check fails.")
     add.add_argument("mjcf", metavar="FILE.xml", help="the hand's MJCF")
     add.add_argument("--spec", required=True, metavar="SPEC.toml", help="the hand's spec")
-    add.add_argument("--json", action="store_true", help='print {"name", "fingers", "source"}')
+    add_json(add, 'print {"name", "fingers", "source"}')
     add.set_defaults(func=cmd_add)
     p = sub.add_parser(
         "info",
@@ -37,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "shake holding 0.5 kg) and print what they measured; a few seconds.",
     )
     p.add_argument("--measure", action="store_true", help="run the physics measurements too")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.set_defaults(func=cmd_info)
 
 
@@ -70,6 +72,7 @@ def cmd_add(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    """Print the Barrett model's description (and, with --measure, its measured physics)."""
     from graspsim.assets.hand import hand_info
 
     info = hand_info()

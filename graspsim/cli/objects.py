@@ -8,14 +8,16 @@ import sys
 from pathlib import Path
 
 from graspsim.assets import objects
+from graspsim.cli.common import add_json, add_out
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``graspsim objects`` and its actions."""
     parser = subparsers.add_parser("objects", help="list, build and inspect graspable objects")
     sub = parser.add_subparsers(dest="objects_command", metavar="ACTION", required=True)
 
     p = sub.add_parser("list", help="the built-in and user objects")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.set_defaults(func=cmd_list)
 
     p = sub.add_parser(
@@ -38,19 +40,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="factor from the file's units to metres (0.001 for millimetres)")
     p.add_argument("--material", default="plastic",
                    help="plastic, cardboard, metal or glass: sets friction (default plastic)")
-    p.add_argument("--out", type=Path, help="folder to build user objects into "
-                   "(default $GRASPSIM_OBJECTS_DIR or ~/.local/share/graspsim/objects)")
+    add_out(p, "folder to build user objects into (default $GRASPSIM_OBJECTS_DIR or "
+            "~/.local/share/graspsim/objects)")
     p.add_argument("--force", action="store_true", help="rebuild even when the cache matches")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.set_defaults(func=cmd_build)
 
     p = sub.add_parser("show", help="one object's metadata and decomposition fidelity")
     p.add_argument("name", help="object name or built object folder")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.set_defaults(func=cmd_show)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    """Print the built-in and user objects' names."""
     rows = [{"name": n, "builtin": True} for n in objects.builtin_names()]
     rows += [{"name": n, "builtin": False} for n in objects.user_names()]
     if args.json:
@@ -66,6 +69,7 @@ def _is_mesh_path(target: str) -> bool:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
+    """Build objects (built-in names, one mesh file, or a --set) and print what was built."""
     if (args.set is None) != (args.masses is None):
         print("graspsim: error: --set FOLDER and --masses FILE.csv go together", file=sys.stderr)
         return 2
@@ -117,6 +121,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    """Print one object's summary."""
     model = objects.load(args.name)
     summary = model.summary()
     if args.json:

@@ -1,24 +1,26 @@
-"""``graspsim render``: an offscreen picture of a closed grasp, or a strip of its key frames."""
+"""``graspsim render``: an offscreen picture of a closed grasp, or a strip of its key frames.
+
+Simulate the grasp's nominal approach and closing (as a shake trial does) and render it offscreen
+with MuJoCo: the closed grasp, or with --phases a strip of approach, closed, lifted and shaking
+frames side by side. Needs no display: set MUJOCO_GL=egl (the default) or osmesa.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
-from graspsim.cli.common import add_grasp_arguments, grasp_from_args
+from graspsim.cli.common import add_command, add_grasp_arguments, add_json, add_out, grasp_from_args
 from graspsim.errors import ConfigError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "render", help="a PNG of the hand closed on the object, or of a trial's key frames",
-        description="Simulate the grasp's nominal approach and closing (as a shake trial does) "
-        "and render it offscreen with MuJoCo: the closed grasp, or with --phases a strip of "
-        "approach, closed, lifted and shaking frames side by side. Needs no display: set "
-        "MUJOCO_GL=egl (the default) or osmesa.")
+def register(subparsers) -> None:
+    """Add ``graspsim render`` to the command line."""
+    p = add_command(
+        subparsers, "render", cmd_render, __doc__,
+        help="a PNG of the hand closed on the object, or of a trial's key frames")
     add_grasp_arguments(p)
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="PNG file to write")
+    add_out(p, "PNG file to write", required=True, metavar="FILE.png")
     p.add_argument("--width", type=int, default=None,
                    help="pixels of the picture, or of each frame with --phases "
                    "(default 640, with --phases 320)")
@@ -32,11 +34,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="camera elevation, deg, negative looks down (default -35)")
     p.add_argument("--distance", type=float, default=None,
                    help="camera distance, m (default: fit the hand and object)")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=cmd_render)
+    add_json(p)
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    """Simulate the grasp, render it (or its key frames) and write the PNG."""
     from graspsim.report.render import PHASES, Camera, render_grasp, render_phases, save_png
 
     if args.out.suffix.lower() != ".png":

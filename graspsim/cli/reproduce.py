@@ -1,47 +1,43 @@
-"""``graspsim reproduce``: the thesis end to end (objects, dataset, experiment, figures, report)."""
+"""``graspsim reproduce``: the thesis end to end (objects, dataset, experiment, figures, report).
+
+Build the objects, generate the dataset into OUT/dataset (or reuse/resume the one there), run the
+precision-filtering experiment and write Figures 3.3, 4.1, 4.2 and 4.3 (PNG and PDF), Tables 4.1
+and A.1 beside the thesis' numbers, the thesis' findings and OUT/report.md. --quick exercises
+every step on a small dataset.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from pathlib import Path
+
+from graspsim.cli.common import add_command, add_config, add_json, add_out, add_quiet, add_workers
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "reproduce",
-        help="regenerate the thesis' figures and tables from simulated data, with report.md",
-        description=(
-            "Build the objects, generate the dataset into OUT/dataset (or reuse/resume the one "
-            "there), run the precision-filtering experiment and write Figures 3.3, 4.1, 4.2 and "
-            "4.3 (PNG and PDF), Tables 4.1 and A.1 beside the thesis' numbers, the thesis' "
-            "findings and OUT/report.md. --quick exercises every step on a small dataset."
-        ),
-    )
-    parser.add_argument(
-        "--config", metavar="FILE", type=Path,
-        help="generation TOML ([dataset], [sampler], [shake]; optional [evaluate] for the "
-             "experiment); default: experiments/thesis.toml, with --quick experiments/quick.toml",
-    )
+    """Add ``graspsim reproduce`` to the command line."""
+    parser = add_command(
+        subparsers, "reproduce", cmd_reproduce, __doc__,
+        help="regenerate the thesis' figures and tables from simulated data, with report.md")
+    add_config(parser, "generation TOML ([dataset], [sampler], [shake]; optional [evaluate] "
+               "for the experiment); default: experiments/thesis.toml, with --quick "
+               "experiments/quick.toml", metavar="FILE")
     parser.add_argument(
         "--quick", action="store_true",
         help="a small dataset (at least 20 grasps per object) and a reduced experiment "
              "(10 splits, bin sizes 10 and 30)",
     )
-    parser.add_argument("--out", metavar="DIR", type=Path, required=True,
-                        help="output folder (new, empty, or an earlier reproduction)")
-    parser.add_argument("--workers", metavar="N", type=int, default=None,
-                        help="worker processes for the dataset and the experiment "
-                             "(default: one per core for the dataset, the config's n_jobs for "
-                             "the experiment)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
-    parser.add_argument("--json", action="store_true",
-                        help='print {"out", "files", "findings", "seconds"} as JSON on stdout')
-    parser.set_defaults(func=run)
+    add_out(parser, "output folder (new, empty, or an earlier reproduction)", required=True,
+            metavar="DIR")
+    add_workers(parser, "worker processes for the dataset and the experiment (default: one per "
+                "core for the dataset, the config's n_jobs for the experiment)", metavar="N")
+    add_quiet(parser, "no progress lines")
+    add_json(parser, 'print {"out", "files", "findings", "seconds"} as JSON on stdout')
 
 
-def run(args: argparse.Namespace) -> int:
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Reproduce the thesis into --out and print its findings (or JSON)."""
     from graspsim.report.reproduce import reproduce
 
     try:

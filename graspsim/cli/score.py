@@ -1,8 +1,8 @@
 """``graspsim score --object NAME (--grasp FILE | --reference NAME) [--json]``.
 
-Closes the hand on the grasp exactly as a shake trial does (``graspsim.close_grasp``), then prints
-its four GraspIt! energies, the 6-D epsilon and volume of the real contacts' wrench space, and the
-thesis' eleven metrics (``graspsim.score``).
+Close the hand on a grasp as a shake trial does, then print the four GraspIt! energies (contact in
+mm, potential_quality, guided_potential_quality, autograsp_quality), the 6-D L1 epsilon and volume
+of the real contacts, and the eleven metrics of the thesis' Table 3.1.
 """
 
 from __future__ import annotations
@@ -10,24 +10,20 @@ from __future__ import annotations
 import argparse
 import json
 
-from graspsim.cli.common import add_grasp_arguments, grasp_from_args
+from graspsim.cli.common import add_command, add_grasp_arguments, add_json, grasp_from_args
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "score",
-        help="close the hand on a grasp; print its energies, epsilon, volume and metrics",
-        description="Close the hand on a grasp as a shake trial does, then print the "
-        "four GraspIt! energies (contact in mm, potential_quality, guided_potential_quality, "
-        "autograsp_quality), the 6-D L1 epsilon and volume of the real contacts, and the "
-        "eleven metrics of the thesis' Table 3.1.",
-    )
+def register(subparsers) -> None:
+    """Add ``graspsim score`` to the command line."""
+    p = add_command(
+        subparsers, "score", cmd_score, __doc__,
+        help="close the hand on a grasp; print its energies, epsilon, volume and metrics")
     add_grasp_arguments(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=cmd_score)
+    add_json(p)
 
 
 def cmd_score(args: argparse.Namespace) -> int:
+    """Score the grasp and print its energies, wrench space and metrics (or JSON)."""
     from graspsim.scoring import score
 
     result = score(grasp_from_args(args)).to_dict()
@@ -41,7 +37,7 @@ def cmd_score(args: argparse.Namespace) -> int:
         unit = " mm" if name == "contact" else ""
         print(f"  {name:26s} {value:10.4f}{unit}")
     print(f"wrench space of the {result['diagnostics']['n_contacts']} real contacts (6-D L1): "
-          f"epsilon {result['epsilon']:.4f}, volume {result['volume']:.4g}")
+          f"gws_epsilon {result['gws_epsilon']:.4f}, volume {result['volume']:.4g}")
     print("metrics:")
     for name, value in result["metrics"].items():
         shown = "   missing (not a metric of this hand)" if value is None else f"{value:10.4f}"

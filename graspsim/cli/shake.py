@@ -1,4 +1,8 @@
-"""``graspsim shake``: run perturbed grasp-and-shake trials of one grasp."""
+"""``graspsim shake``: run perturbed grasp-and-shake trials of one grasp.
+
+Close the hand on the object, lift it 0.15 m and shake it (+-5 cm along x, y, z at 2 Hz, then
++-30 deg about the approach axis), in perturbed trials.
+"""
 
 from __future__ import annotations
 
@@ -6,24 +10,28 @@ import argparse
 import json
 from pathlib import Path
 
-from graspsim.cli.common import add_grasp_arguments, grasp_from_args
+from graspsim.cli.common import (
+    add_command,
+    add_config,
+    add_grasp_arguments,
+    add_json,
+    grasp_from_args,
+)
 from graspsim.errors import ConfigError
 from graspsim.tomlfile import read_toml
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "shake", help="grasp, lift and shake an object: trials, success rate, label",
-        description="Close the hand on the object, lift it 0.15 m and shake it (+-5 cm along x, "
-        "y, z at 2 Hz, then +-30 deg about the approach axis), in perturbed trials.")
+def register(subparsers) -> None:
+    """Add ``graspsim shake`` to the command line."""
+    p = add_command(
+        subparsers, "shake", cmd_shake, __doc__,
+        help="grasp, lift and shake an object: trials, success rate, label")
     add_grasp_arguments(p)
     p.add_argument("--trials", type=int, default=10, help="number of trials (default 10)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
-    p.add_argument("--config", type=Path,
-                   help="TOML file with shake settings (a [shake] table or top-level keys)")
+    add_config(p, "TOML file with shake settings (a [shake] table or top-level keys)")
     p.add_argument("--threads", type=int, default=None, help="C threads (default: all cores)")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=cmd_shake)
+    add_json(p)
 
 
 def load_shake_config(path: Path | None):
@@ -37,6 +45,7 @@ def load_shake_config(path: Path | None):
 
 
 def cmd_shake(args: argparse.Namespace) -> int:
+    """Shake the grasp in perturbed trials and print each trial and the label (or JSON)."""
     from graspsim.sim.rollout import shake
 
     if args.trials < 1:

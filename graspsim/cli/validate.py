@@ -1,27 +1,31 @@
-"""``graspsim validate``: the shake scene's contact physics against hand-solved answers."""
+"""``graspsim validate``: the shake scene's contact physics against hand-solved answers.
+
+Friction-limited pinches (static and accelerating), torsional friction, creep and acceleration lag
+of a held object, fingertip force and closing time, each simulated with the shake scene's own
+physics settings and compared with the analytic or design value. Exit status 0 when every check
+passes, 1 when one fails.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
+
+from graspsim.cli.common import add_command, add_config, add_json
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "validate", help="check the contact physics against analytic answers",
-        description="Friction-limited pinches (static and accelerating), torsional friction, "
-        "creep and acceleration lag of a held object, fingertip force and closing time, each "
-        "simulated with the shake scene's own physics settings and compared with the analytic "
-        "or design value. Exit status 0 when every check passes, 1 when one fails.")
-    p.add_argument("--config", type=Path,
-                   help="TOML file whose [shake] / [shake.scene] settings to validate "
-                   "(default: graspsim's defaults)")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=cmd_validate)
+def register(subparsers) -> None:
+    """Add ``graspsim validate`` to the command line."""
+    p = add_command(
+        subparsers, "validate", cmd_validate, __doc__,
+        help="check the contact physics against analytic answers")
+    add_config(p, "TOML file whose [shake] / [shake.scene] settings to validate (default: "
+               "graspsim's defaults)")
+    add_json(p)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    """Run the physics checks and print their table (or JSON); 1 if one fails."""
     from graspsim.cli.shake import load_shake_config
     from graspsim.sim.validate import validate
 

@@ -1,4 +1,10 @@
-"""``graspsim verify DIR``: check a dataset folder against its manifest's checksums."""
+"""``graspsim verify DIR``: check a dataset folder against its manifest's checksums.
+
+Check every shard of a graspsim generate folder against the SHA-256, size and row count its
+manifest recorded, that no shard is unknown to the manifest, and that the journal agrees with the
+manifest. Exit status 0 when the folder is sound, 1 when something is wrong (the message says how
+to rebuild it), 2 when it is no dataset.
+"""
 
 from __future__ import annotations
 
@@ -6,20 +12,20 @@ import argparse
 import json
 from pathlib import Path
 
+from graspsim.cli.common import add_command, add_json
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "verify", help="check a dataset folder's shards against its manifest",
-        description="Check every shard of a graspsim generate folder against the SHA-256, size "
-        "and row count its manifest recorded, that no shard is unknown to the manifest, and that "
-        "the journal agrees with the manifest. Exit status 0 when the folder is sound, 1 when "
-        "something is wrong (the message says how to rebuild it), 2 when it is no dataset.")
+
+def register(subparsers) -> None:
+    """Add ``graspsim verify`` to the command line."""
+    p = add_command(
+        subparsers, "verify", cmd_verify, __doc__,
+        help="check a dataset folder's shards against its manifest")
     p.add_argument("dataset", type=Path, help="the dataset folder")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=cmd_verify)
+    add_json(p)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """Check the dataset folder and print what is sound and what is not; 1 if damaged."""
     from graspsim.data.verify import verify
 
     report = verify(args.dataset)

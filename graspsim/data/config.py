@@ -31,7 +31,7 @@ import json
 import numbers
 from pathlib import Path
 
-from graspsim.errors import ConfigError
+from graspsim.errors import ConfigError, check_kind, whole_number
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.sampling import SamplerConfig
 from graspsim.sim.scene import SceneSettings
@@ -81,8 +81,8 @@ class DatasetSettings:
                               f"{known} (build your own with 'graspsim objects build')")
         object.__setattr__(self, "objects", tuple(objects))
         for key in ("grasps_per_object", "trials"):
-            _integer(f"{where} {key}", getattr(self, key), 1)
-        _integer(f"{where} seed", self.seed, 0)
+            whole_number(f"{where} {key}", getattr(self, key), 1)
+        whole_number(f"{where} seed", self.seed, 0)
         from graspsim.assets.hands import UnknownHandError, get_hand
 
         if not isinstance(self.hand, str):
@@ -124,9 +124,9 @@ class PlanSettings:
 
     def __post_init__(self):
         where = "[plan]"
-        _integer(f"{where} tests", self.tests, 0)
-        _integer(f"{where} batch", self.batch, 1)
-        _integer(f"{where} bin_size", self.bin_size, 2)
+        whole_number(f"{where} tests", self.tests, 0)
+        whole_number(f"{where} batch", self.batch, 1)
+        whole_number(f"{where} bin_size", self.bin_size, 2)
         for key in ("target", "delta", "certify_fraction"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, numbers.Real) \
@@ -170,6 +170,7 @@ class PlanSettings:
 
     @property
     def enabled(self) -> bool:
+        """Whether the job is planned (``tests`` > 0: shake only the grasps the planner picks)."""
         return self.tests > 0
 
     def surrogate_definition(self):
@@ -212,6 +213,7 @@ class GenerateConfig:
 
     @property
     def n_tasks(self) -> int:
+        """Grasps in the dataset: objects x grasps per object."""
         return len(self.dataset.objects) * self.dataset.grasps_per_object
 
     def replace_dataset(self, **changes) -> GenerateConfig:
@@ -247,7 +249,7 @@ class GenerateConfig:
             raise ConfigError("[dataset] objects: missing; list the objects to grasp, e.g. "
                               "objects = [\"soda_can\", \"pitcher\"]")
         dataset = DatasetSettings(**dataset)
-        sampler_table = dict(tables["sampler"])
+        sampler_table = SamplerConfig.attribute_keys(tables["sampler"])  # TOML names too
         _known_keys("[sampler]", SamplerConfig, sampler_table)
         _check_types("[sampler]", SamplerConfig, sampler_table)
         shake_table = dict(tables["shake"])
@@ -296,35 +298,17 @@ def _known_keys(where: str, cls, table: dict) -> None:
 
 
 def _check_types(where: str, cls, table: dict) -> None:
-    """Each value has its default's type; an integer where a float is expected becomes a float
-    (in place, so that ``1`` and ``1.0`` give the same config hash)."""
+    """Each value has its default's kind (:func:`graspsim.errors.check_kind`, any number for a
+    float; a list for a tuple); an integer where a float is expected becomes a float (in place,
+    so that ``1`` and ``1.0`` give the same config hash)."""
     defaults = {f.name: f.default for f in dataclasses.fields(cls)}
     for key, value in table.items():
         default = defaults.get(key, dataclasses.MISSING)
-        name = f"{where} {key}"
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise ConfigError(f"{name}: expected true or false, got {value!r}")
-        elif isinstance(default, int):
-            _integer(name, value)
-        elif isinstance(default, float):
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise ConfigError(f"{name}: expected a number, got {value!r}")
+        check_kind(f"{where} {key}", default, value, finite=False)
+        if isinstance(default, float):
             table[key] = float(value)
-        elif isinstance(default, str):
-            if not isinstance(value, str):
-                raise ConfigError(f"{name}: expected a string, got {value!r}")
-        elif isinstance(default, tuple):
-            if not isinstance(value, list | tuple):
-                raise ConfigError(f"{name}: expected a list, got {value!r}")
-
-
-def _integer(name: str, value, minimum: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ConfigError(f"{name}: expected a whole number, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ConfigError(f"{name}: {value} is below the minimum {minimum}")
-    return int(value)
+        elif isinstance(default, tuple) and not isinstance(value, list | tuple):
+            raise ConfigError(f"{where} {key}: expected a list, got {value!r}")
 
 
 def _plain(value):

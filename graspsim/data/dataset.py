@@ -48,6 +48,7 @@ from graspsim.data.jobs import make_tasks, object_key
 from graspsim.data.record import schema
 from graspsim.errors import GraspsimError
 from graspsim.integrity import check_files, file_digest, planned_tests
+from graspsim.schema import REJECTED_STATUSES
 
 MANIFEST = "_manifest.json"
 REJECTED = "_rejected.arrow"
@@ -104,6 +105,8 @@ def canonical(record: dict) -> dict:
 
 
 def shard_name(position: int, name: str, n_objects: int) -> str:
+    """The file of object ``name``'s labelled grasps, numbered by its ``position`` in the
+    config's objects (zero-padded to three digits or more)."""
     width = max(3, len(str(n_objects - 1)))
     return f"part-{position:0{width}d}-{name}.parquet"
 
@@ -336,7 +339,7 @@ class DatasetStore:
                 table = pa.Table.from_pylist(ok, schema=sch)
                 _atomic_write(path, lambda p, t=table: pq.write_table(t, p))
                 checksums[path.name] = {**file_digest(path), "rows": len(ok)}
-        for name, kept in ((REJECTED, [r for r in rows if r["status"] not in ("ok", "untested")]),
+        for name, kept in ((REJECTED, [r for r in rows if r["status"] in REJECTED_STATUSES]),
                            (UNTESTED, [r for r in rows if r["status"] == "untested"])):
             path = self.root / name
             if kept:
@@ -379,6 +382,7 @@ class DatasetStore:
         self._write_manifest()
 
     def close(self) -> None:
+        """Flush the journal to disk and close it."""
         if self._journal is not None:
             self._journal.flush()
             os.fsync(self._journal.fileno())
@@ -404,7 +408,8 @@ def _supersedes(old: dict | None, new: dict) -> bool:
 
 
 def _status_counts(records: Iterable[dict]) -> dict[str, int]:
-    counts = {"ok": 0, "unlabelled": 0, "unsampled": 0, "error": 0}
+    """Records per status (ok and the rejected ones always named; untested when there are)."""
+    counts = {"ok": 0, **dict.fromkeys(REJECTED_STATUSES, 0)}
     for r in records:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     return counts

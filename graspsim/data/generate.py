@@ -11,7 +11,8 @@ from graspsim.data.config import GenerateConfig
 from graspsim.data.dataset import DatasetStore
 from graspsim.data.jobs import DaskExecutor, LocalExecutor
 from graspsim.data.planned import run_plan
-from graspsim.data.progress import Progress, summarize
+from graspsim.data.progress import Progress
+from graspsim.data.summary import summarize
 
 #: Seconds between rebuilds of the Parquet shards while the job runs.
 CHECKPOINT_SECONDS = 60.0
@@ -19,7 +20,7 @@ CHECKPOINT_SECONDS = 60.0
 
 @dataclasses.dataclass
 class GenerateResult:
-    """What a run did: ``summary`` (see :func:`graspsim.data.progress.summarize`) plus this run's
+    """What a run did: ``summary`` (see :func:`graspsim.data.summary.summarize`) plus this run's
     counts and wall time."""
 
     out: Path
@@ -34,6 +35,7 @@ class GenerateResult:
     plan: dict | None = None
 
     def to_dict(self) -> dict:
+        """The result as JSON-ready data (what ``graspsim generate --json`` prints)."""
         return {"out": str(self.out), "total": self.total, "resumed": self.resumed,
                 "new": self.new, "seconds": round(self.seconds, 3),
                 "grasps_per_s": round(self.new / self.seconds, 4) if self.seconds > 0 else None,
@@ -82,7 +84,7 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
                              + ("score" if planned else "do")
                              + (f", {resumed} done before" if resumed else "")
                              + f", on a {description}")
-                    bar.draw(force=True)
+                    bar.start()
                     for record in executor.run(pending):
                         store.add(record)
                         bar.update(record)

@@ -92,6 +92,7 @@ class Task:
 
     @property
     def object_key(self) -> int:
+        """The seed key of this task's object (:func:`object_key`)."""
         return object_key(self.object)
 
     @property
@@ -309,6 +310,8 @@ class DaskExecutor:
             self._client.close()
 
     def run(self, tasks: Iterable[Task]) -> Iterator[dict]:
+        """The records of ``tasks`` as the cluster finishes them (a bounded window in flight);
+        WorkerDied when a task's future fails."""
         from distributed import as_completed
 
         pending = iter(tasks)

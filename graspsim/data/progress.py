@@ -1,160 +1,122 @@
-"""The progress line on stderr and the summary at the end of a generation job."""
+"""The progress line of a generation job on stderr, drawn by tqdm.
+
+On a terminal the line is a bar redrawn in place (at most 5 times a second); elsewhere (a log
+file, CI) it is a plain line every ``log_every`` seconds, without carriage returns. The job's
+summary table lives in :mod:`graspsim.data.summary` (``summarize`` and ``format_summary`` are
+imported here too, for the callers of the older module).
+"""
 
 from __future__ import annotations
 
+import os
 import sys
-import time
-from collections.abc import Iterable
 
-from graspsim.data.record import TRIAL_STATUSES
+from tqdm import tqdm
+
+from graspsim.data.summary import format_summary, summarize
+from graspsim.schema import RECORD_STATUSES
+
+__all__ = ["Progress", "format_summary", "summarize"]
+
+#: Record statuses other than ok, counted after the rate when there are any.
+_FLAGGED = tuple(status for status in RECORD_STATUSES if status != "ok")
+
+_TERMINAL_FORMAT = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {rate_noinv_fmt}  "
+                    "left {remaining}{postfix}")
+_LOG_FORMAT = ("{desc}: {n_fmt}/{total_fmt} ({percentage:.0f}%) {rate_noinv_fmt}  "
+               "left {remaining}{postfix}")
 
 
-def _duration(seconds: float | None) -> str:
-    if seconds is None or seconds != seconds or seconds == float("inf"):
-        return "--"
-    seconds = int(round(seconds))
-    hours, rest = divmod(seconds, 3600)
-    minutes, secs = divmod(rest, 60)
-    return f"{hours}h{minutes:02d}m" if hours else f"{minutes}m{secs:02d}s"
+class _Bar(tqdm):
+    """tqdm without its monitor thread (every update is drawn by the caller's thread)."""
+
+    monitor_interval = 0
+
+
+class _Lines:
+    """A file for tqdm that turns its in-place redraws (``"\\r" + line``) into plain lines."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        line = text.strip("\r\n ")
+        if line:
+            self.stream.write(line + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def _columns(stream) -> int:
+    """The terminal's width; 80 where it says none (a pseudo-terminal of size 0, as in some CI
+    runners: tqdm would draw nothing there)."""
+    try:
+        columns = os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        columns = 0
+    return columns if columns > 0 else 80
 
 
 class Progress:
-    """One updating line: done/total, grasps per second (this run's), time left.
+    """done/total, grasps per second (this run's: resumed grasps excluded), time left and the
+    count of each status other than ok, on ``stream`` (default stderr).
 
-    On a terminal the line is redrawn in place (at most 5 times a second); elsewhere (a log file)
-    a line is printed every ``log_every`` seconds. ``enabled=False`` prints nothing.
+    The bar starts at :meth:`start` or the first :meth:`update`; ``enabled=False`` prints
+    nothing, notes included.
     """
 
     def __init__(self, total: int, done: int = 0, stream=None, enabled: bool = True,
                  log_every: float = 10.0, label: str = "generate"):
-        self.label = label
         self.total = total
-        self.done_before = done
         self.done = done
+        self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.log_every = log_every
-        self.start = time.perf_counter()
-        self._last_draw = 0.0
-        self._closed = False
-        self.counts = {"ok": 0, "unlabelled": 0, "unsampled": 0, "error": 0, "untested": 0}
+        self.counts = dict.fromkeys(_FLAGGED, 0)
+        self._bar: tqdm | None = None
 
-    @property
-    def rate(self) -> float:
-        """Grasps per second finished by this run (resumed grasps excluded)."""
-        elapsed = time.perf_counter() - self.start
-        new = self.done - self.done_before
-        return new / elapsed if elapsed > 0 and new else 0.0
+    def start(self) -> None:
+        """Draw the bar now (it is drawn at the first update otherwise)."""
+        if not self.enabled or self._bar is not None:
+            return
+        self._bar = _Bar(
+            total=self.total, initial=self.done, desc=self.label, unit=" grasps",
+            file=self.stream if self.tty else _Lines(self.stream),
+            mininterval=0.2 if self.tty else self.log_every, miniters=1, smoothing=0,
+            ncols=_columns(self.stream) if self.tty else None, nrows=24, leave=True,
+            bar_format=_TERMINAL_FORMAT if self.tty else _LOG_FORMAT)
 
     def update(self, record: dict) -> None:
+        """Count one finished grasp (its ``status``) and redraw when it is time to."""
         self.done += 1
-        self.counts[record["status"]] += 1
-        self.draw(force=self.done == self.total)
-
-    def line(self) -> str:
-        rate = self.rate
-        left = (self.total - self.done) / rate if rate else None
-        pct = 100.0 * self.done / self.total if self.total else 100.0
-        bad = [f"{k} {v}" for k, v in self.counts.items() if k != "ok" and v]
-        return (f"{self.label}: {self.done}/{self.total} ({pct:.0f}%)  {rate:.2f} grasps/s  "
-                f"left {_duration(left)}" + (f"  [{', '.join(bad)}]" if bad else ""))
-
-    def draw(self, force: bool = False) -> None:
+        if record["status"] in self.counts:
+            self.counts[record["status"]] += 1
         if not self.enabled:
             return
-        now = time.perf_counter()
-        if self.tty:
-            if force or now - self._last_draw >= 0.2:
-                self.stream.write("\r\x1b[K" + self.line())
-                self.stream.flush()
-                self._last_draw = now
-        elif force or now - self._last_draw >= self.log_every:
-            self.stream.write(self.line() + "\n")
-            self.stream.flush()
-            self._last_draw = now
+        self.start()
+        flagged = ", ".join(f"{k} {v}" for k, v in self.counts.items() if v)
+        if flagged and flagged != self._bar.postfix:
+            self._bar.set_postfix_str(flagged, refresh=False)
+        self._bar.update(1)
 
     def note(self, text: str) -> None:
-        """A message on its own line (the progress line is redrawn after it)."""
+        """A message on its own line (a bar on a terminal is redrawn under it)."""
         if not self.enabled:
             return
-        if self.tty:
-            self.stream.write("\r\x1b[K")
-        self.stream.write(text + "\n")
+        if self._bar is not None and self.tty:
+            self._bar.write(text, file=self.stream)
+        else:
+            self.stream.write(text + "\n")
         self.stream.flush()
 
     def close(self) -> None:
-        if self.enabled and self.tty and not self._closed:
-            self.stream.write("\n")
+        """Draw the last state (in a log, unless it is the last line) and end the line; closing
+        again does nothing."""
+        if self._bar is not None:
+            if not self.tty and self._bar.last_print_n == self._bar.n:
+                self._bar.leave = False  # tqdm would print the same counts again
+            self._bar.close()
             self.stream.flush()
-        self._closed = True
-
-
-def summarize(records: Iterable[dict], objects: Iterable[str]) -> dict:
-    """Counts per object and in all: grasps done, by status; labelled grasps; the success base
-    rate (fraction of labelled grasps labelled successful); the mean success rate; trials by
-    status (unstable and invalid among them); and the mean wall seconds per grasp of sampling,
-    scoring and shaking. A planned dataset's counts also have "untested" (scored, not shaken)."""
-    objects = list(objects)
-    records = list(records)
-    untested = {"untested": 0} if any(r["status"] == "untested" for r in records) else {}
-    blank = {"grasps": 0, "ok": 0, "unlabelled": 0, "unsampled": 0, "error": 0, **untested,
-             "successes": 0, "rate_sum": 0.0,
-             **{f"trials_{s}": 0 for s in TRIAL_STATUSES}}
-    per = {name: dict(blank) for name in objects}
-    seconds = {"sample_seconds": [], "score_seconds": [], "shake_seconds": []}
-    for r in records:
-        p = per[r["object"]]
-        p["grasps"] += 1
-        p[r["status"]] += 1
-        if r["status"] == "ok":
-            p["successes"] += bool(r["label"])
-            p["rate_sum"] += r["success_rate"]
-        for s in TRIAL_STATUSES:
-            p[f"trials_{s}"] += r.get(f"n_{s}") or 0
-        for key, values in seconds.items():
-            if r.get(key) is not None:
-                values.append(r[key])
-    total = {k: sum(p[k] for p in per.values()) for k in blank}
-
-    def finish(p: dict) -> dict:
-        out = {k: v for k, v in p.items() if k not in ("successes", "rate_sum")}
-        out["labelled"] = p["ok"]
-        out["success_base_rate"] = p["successes"] / p["ok"] if p["ok"] else None
-        out["mean_success_rate"] = p["rate_sum"] / p["ok"] if p["ok"] else None
-        return out
-
-    return {
-        "objects": {name: finish(p) for name, p in per.items()},
-        "total": finish(total),
-        "mean_seconds": {k: (sum(v) / len(v) if v else None) for k, v in seconds.items()},
-    }
-
-
-def format_summary(summary: dict) -> str:
-    """The summary as a small text table."""
-    head = (f"{'object':16s} {'grasps':>6s} {'labelled':>8s} {'base rate':>9s} "
-            f"{'unlabelled':>10s} {'unsampled':>9s} {'errors':>6s} {'unstable':>8s} "
-            f"{'invalid':>7s}")
-    planned = "untested" in summary["total"]
-    if planned:
-        head += f" {'untested':>8s}"
-    lines = [head]
-
-    def row(name: str, p: dict) -> str:
-        base = "-" if p["success_base_rate"] is None else f"{p['success_base_rate']:.2f}"
-        return (f"{name:16s} {p['grasps']:6d} {p['labelled']:8d} {base:>9s} "
-                f"{p['unlabelled']:10d} {p['unsampled']:9d} {p['error']:6d} "
-                f"{p['trials_unstable']:8d} {p['trials_invalid']:7d}"
-                + (f" {p['untested']:8d}" if planned else ""))
-
-    for name, p in summary["objects"].items():
-        lines.append(row(name, p))
-    lines.append(row("total", summary["total"]))
-    lines.append("(unstable and invalid count trials; base rate: labelled grasps whose label is "
-                 "success)")
-    secs = summary.get("mean_seconds", {})
-    if any(v is not None for v in secs.values()):
-        lines.append("mean wall seconds per grasp: " + ", ".join(
-            f"{k.split('_')[0]} {v:.2f}" for k, v in secs.items() if v is not None))
-    return "\n".join(lines)

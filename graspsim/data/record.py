@@ -38,13 +38,17 @@ import math
 
 import pyarrow as pa
 
-from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES
+from graspsim.assets.hand import FINGERS
+from graspsim.schema import (  # noqa: F401  (TRIAL_STATUSES re-exported)
+    ENERGY_COLUMNS,
+    METRIC_NAMES,
+    RECORD_STATUSES,
+    TRIAL_STATUSES,
+)
 
-STATUSES = ("ok", "unlabelled", "unsampled", "error", "untested")
-TRIAL_STATUSES = ("success", "failure", "unstable", "invalid")
-
-_F, _I, _S, _B = pa.float64(), pa.int64(), pa.string(), pa.bool_()
-_LF, _LS = pa.list_(_F), pa.list_(_S)
+#: The Arrow types of the columns.
+FLOAT, INT, STRING, BOOL = pa.float64(), pa.int64(), pa.string(), pa.bool_()
+FLOAT_LIST, STRING_LIST = pa.list_(FLOAT), pa.list_(STRING)
 
 _METRIC_UNITS = {
     "equilateralness": "1", "grasp_volume": "cm^3", "finger_extension": "1",
@@ -58,84 +62,85 @@ _ENERGY_UNITS = {"energy_contact": "mm", "energy_potential_quality": "1",
 # name, type, unit, description; "flatten" for the CSV export: "join" (";"-joined) or "expand"
 # (one column per element, name_0, name_1, ...)
 _COLUMNS: list[tuple] = [
-    ("grasp_id", _S, "", "object name and zero-padded index, e.g. soda_can-0007"),
-    ("object", _S, "", "object name"),
-    ("index", _I, "", "grasp index within the object, 0-based"),
-    ("status", _S, "", "ok, unlabelled, unsampled or error"),
-    ("reason", _S, "", "why the status is not ok (empty for ok)"),
-    ("seed", _I, "", "the dataset seed"),
-    ("object_key", _I, "", "stable 32-bit key of the object name (seeds)"),
-    ("trial_seed", _I, "", "the grasp's shake seed; trial i uses default_rng([trial_seed, i])"),
-    ("sample_attempts", _I, "", "candidates the sampler proposed for this grasp"),
-    *[(f"position_{a}", _F, "m", f"palm origin {a}, object frame") for a in "xyz"],
-    *[(f"quaternion_{a}", _F, "1", f"palm orientation quaternion {a}, object frame")
+    ("grasp_id", STRING, "", "object name and zero-padded index, e.g. soda_can-0007"),
+    ("object", STRING, "", "object name"),
+    ("index", INT, "", "grasp index within the object, 0-based"),
+    ("status", STRING, "", "ok, unlabelled, unsampled or error"),
+    ("reason", STRING, "", "why the status is not ok (empty for ok)"),
+    ("seed", INT, "", "the dataset seed"),
+    ("object_key", INT, "", "stable 32-bit key of the object name (seeds)"),
+    ("trial_seed", INT, "", "the grasp's shake seed; trial i uses default_rng([trial_seed, i])"),
+    ("sample_attempts", INT, "", "candidates the sampler proposed for this grasp"),
+    *[(f"position_{a}", FLOAT, "m", f"palm origin {a}, object frame") for a in "xyz"],
+    *[(f"quaternion_{a}", FLOAT, "1", f"palm orientation quaternion {a}, object frame")
       for a in "wxyz"],
-    ("spread", _F, "rad", "spread of the pre-shape"),
-    *[(f"preshape_{f}", _F, "rad", f"pre-curl of {f} before closing") for f in ("f1", "f2", "f3")],
-    ("closed_spread", _F, "rad", "spread joint after closing"),
-    *[(f"closed_proximal_{f}", _F, "rad", f"{f} proximal joint after closing")
-      for f in ("f1", "f2", "f3")],
-    *[(f"closed_distal_{f}", _F, "rad", f"{f} distal joint after closing")
-      for f in ("f1", "f2", "f3")],
-    ("object_shift", _F, "m", "how far the object moved from rest while the hand closed"),
-    ("n_contacts", _I, "", "real hand-object contacts of the closed state"),
-    ("n_fingers", _I, "", "fingers touching the object"),
-    ("fingers_touching", _LS, "", "fingers touching the object (f1, f2, f3)", "join"),
-    ("contact_links", _LS, "", "hand links touching the object, sorted, distinct", "join"),
-    ("table_links", _LS, "", "hand links touching the table (fingertips only)", "join"),
-    ("contact_force", _F, "N", "sum of the normal forces of the hand-object contacts"),
-    ("contact_distances_mm", _LF, "mm", "distance of each of the 19 virtual contacts to the "
+    ("spread", FLOAT, "rad", "spread of the pre-shape"),
+    *[(f"preshape_{f}", FLOAT, "rad", f"pre-curl of {f} before closing") for f in FINGERS],
+    ("closed_spread", FLOAT, "rad", "spread joint after closing"),
+    *[(f"closed_proximal_{f}", FLOAT, "rad", f"{f} proximal joint after closing")
+      for f in FINGERS],
+    *[(f"closed_distal_{f}", FLOAT, "rad", f"{f} distal joint after closing")
+      for f in FINGERS],
+    ("object_shift", FLOAT, "m", "how far the object moved from rest while the hand closed"),
+    ("n_contacts", INT, "", "real hand-object contacts of the closed state"),
+    ("n_fingers", INT, "", "fingers touching the object"),
+    ("fingers_touching", STRING_LIST, "", "fingers touching the object (f1, f2, f3)", "join"),
+    ("contact_links", STRING_LIST, "", "hand links touching the object, sorted, distinct", "join"),
+    ("table_links", STRING_LIST, "", "hand links touching the table (fingertips only)", "join"),
+    ("contact_force", FLOAT, "N", "sum of the normal forces of the hand-object contacts"),
+    ("contact_distances_mm", FLOAT_LIST, "mm", "distance of each of the 19 virtual contacts to the "
      "object surface", "expand"),
-    *[(name, _F, _METRIC_UNITS[name], f"thesis metric {name}") for name in METRIC_NAMES],
-    *[(name, _F, _ENERGY_UNITS[name], f"GraspIt! energy {name[7:]}, lower is better")
+    *[(name, FLOAT, _METRIC_UNITS[name], f"thesis metric {name}") for name in METRIC_NAMES],
+    *[(name, FLOAT, _ENERGY_UNITS[name], f"GraspIt! energy {name[7:]}, lower is better")
       for name in ENERGY_COLUMNS],
-    ("gws_epsilon", _F, "1", "raw L1 epsilon of the real contacts, -1 without force closure"),
-    ("force_closure", _B, "", "the real contacts give force closure"),
-    ("n_trials", _I, "", "shake trials run"),
-    *[(f"n_{s}", _I, "", f"trials with status {s}") for s in TRIAL_STATUSES],
-    ("success_rate", _F, "1", "held trials / valid trials; null without a valid trial"),
-    ("label", _B, "", "success_rate >= [shake] success_threshold; null without a valid trial"),
-    ("trial_status", _LS, "", "per trial: success, failure, unstable or invalid", "expand"),
-    ("trial_reason", _LS, "", "per trial: why it is not a success", "expand"),
-    ("trial_failure_mode", _LS, "", "per trial: never_lifted, dropped_lift, dropped_shake or "
-     "slipped (empty unless failure)", "expand"),
-    ("trial_failure_phase", _LS, "", "per trial: the phase it failed in: lift, shake_x, "
+    ("gws_epsilon", FLOAT, "1", "raw L1 epsilon of the real contacts, -1 without force closure"),
+    ("force_closure", BOOL, "", "the real contacts give force closure"),
+    ("n_trials", INT, "", "shake trials run"),
+    *[(f"n_{s}", INT, "", f"trials with status {s}") for s in TRIAL_STATUSES],
+    ("success_rate", FLOAT, "1", "held trials / valid trials; null without a valid trial"),
+    ("label", BOOL, "", "success_rate >= [shake] success_threshold; null without a valid trial"),
+    ("trial_status", STRING_LIST, "", "per trial: success, failure, unstable or invalid", "expand"),
+    ("trial_reason", STRING_LIST, "", "per trial: why it is not a success", "expand"),
+    ("trial_failure_mode", STRING_LIST, "", "per trial: never_lifted, dropped_lift, "
+     "dropped_shake or slipped (empty unless failure)", "expand"),
+    ("trial_failure_phase", STRING_LIST, "", "per trial: the phase it failed in: lift, shake_x, "
      "shake_y, shake_z, twist or hold (empty unless failure)", "expand"),
-    ("trial_failure_time", _LF, "s", "per trial: when it was lost or slipped past the limit for "
-     "good (null unless dropped or slipped)", "expand"),
-    *[(f"trial_slip_{phase}_{kind}", _LF, unit, f"per trial: object slip in the palm over the "
-       f"{phase} phase{'s' if phase == 'total' else ''} ({kind})", "expand")
+    ("trial_failure_time", FLOAT_LIST, "s", "per trial: when it was lost or slipped past the "
+     "limit for good (null unless dropped or slipped)", "expand"),
+    *[(f"trial_slip_{phase}_{kind}", FLOAT_LIST, unit, f"per trial: object slip in the palm over "
+       f"the {phase} phase{'s' if phase == 'total' else ''} ({kind})", "expand")
       for phase in ("close", "lift", "shake", "total")
       for kind, unit in (("translation", "m"), ("rotation", "deg"))],
-    ("trial_height_gain", _LF, "m", "per trial: object height at the end above its rest height",
+    ("trial_height_gain", FLOAT_LIST, "m", "per trial: object height at the end above its rest "
+     "height", "expand"),
+    ("trial_deepest_penetration", FLOAT_LIST, "m", "per trial: deepest contact penetration",
      "expand"),
-    ("trial_deepest_penetration", _LF, "m", "per trial: deepest contact penetration", "expand"),
-    ("trial_tracking_error", _LF, "m", "per trial: largest palm tracking error while shaking",
-     "expand"),
-    ("trial_max_object_speed", _LF, "m/s", "per trial: fastest object speed", "expand"),
-    ("trial_simulated_seconds", _LF, "s", "per trial: simulated time (shorter when the trial "
-     "failed at the lift)", "expand"),
-    ("trial_contacts_end", pa.list_(_LS), "", "per trial: hand links touching the object at "
-     "the end", "expand"),
-    ("trial_warnings", _LS, "", "per trial: MuJoCo warnings as name=count;...", "expand"),
-    *[(f"trial_offset_{a}", _LF, "m", f"per trial: palm position noise {a}", "expand")
+    ("trial_tracking_error", FLOAT_LIST, "m", "per trial: largest palm tracking error while "
+     "shaking", "expand"),
+    ("trial_max_object_speed", FLOAT_LIST, "m/s", "per trial: fastest object speed", "expand"),
+    ("trial_simulated_seconds", FLOAT_LIST, "s", "per trial: simulated time (shorter when the "
+     "trial failed at the lift)", "expand"),
+    ("trial_contacts_end", pa.list_(STRING_LIST), "", "per trial: hand links touching the object "
+     "at the end", "expand"),
+    ("trial_warnings", STRING_LIST, "", "per trial: MuJoCo warnings as name=count;...", "expand"),
+    *[(f"trial_offset_{a}", FLOAT_LIST, "m", f"per trial: palm position noise {a}", "expand")
       for a in "xyz"],
-    ("trial_angle", _LF, "deg", "per trial: palm orientation noise angle", "expand"),
-    ("trial_mass_factor", _LF, "1", "per trial: object mass factor", "expand"),
-    ("trial_friction_factor", _LF, "1", "per trial: object friction factor", "expand"),
-    ("trial_shake_phases", pa.list_(_LF), "rad", "per trial: phases of the shake segments",
+    ("trial_angle", FLOAT_LIST, "deg", "per trial: palm orientation noise angle", "expand"),
+    ("trial_mass_factor", FLOAT_LIST, "1", "per trial: object mass factor", "expand"),
+    ("trial_friction_factor", FLOAT_LIST, "1", "per trial: object friction factor", "expand"),
+    ("trial_shake_phases", pa.list_(FLOAT_LIST), "rad", "per trial: phases of the shake segments",
      "expand"),
-    ("nominal_status", _S, "", "[shake] nominal_trial: status of the unperturbed trial "
+    ("nominal_status", STRING, "", "[shake] nominal_trial: status of the unperturbed trial "
      "(success, failure, unstable or invalid; null when not run); never part of the label"),
-    ("nominal_held", _F, "1", "[shake] nominal_trial: 1 when the unperturbed trial held, else 0 "
+    ("nominal_held", FLOAT, "1", "[shake] nominal_trial: 1 when the unperturbed trial held, else 0 "
      "(also when it was unstable or invalid: see nominal_status); a cheap surrogate"),
-    ("test_role", _S, "", "planned datasets: why the test planner shook this grasp, explore or "
+    ("test_role", STRING, "", "planned datasets: why the test planner shook this grasp, explore or "
      "certify (null when every grasp is shaken)"),
-    ("test_batch", _I, "", "planned datasets: the test planner's batch, from 0 (null when every "
+    ("test_batch", INT, "", "planned datasets: the test planner's batch, from 0 (null when every "
      "grasp is shaken)"),
-    ("sample_seconds", _F, "s", "wall time sampling the grasp"),
-    ("score_seconds", _F, "s", "wall time scoring the grasp"),
-    ("shake_seconds", _F, "s", "wall time of the shake trials (and of the nominal trial with "
+    ("sample_seconds", FLOAT, "s", "wall time sampling the grasp"),
+    ("score_seconds", FLOAT, "s", "wall time scoring the grasp"),
+    ("shake_seconds", FLOAT, "s", "wall time of the shake trials (and of the nominal trial with "
      "[shake] nominal_trial)"),
 ]
 
@@ -205,10 +210,10 @@ def _sampled_fields(sampled, runner) -> dict:
     out.update({f"quaternion_{a}": _num(v) for a, v in zip("wxyz", g.quaternion, strict=True)})
     out["spread"] = _num(g.spread)
     # a hand with fewer fingers (or no distal joints) leaves the other columns missing
-    for i, f in enumerate(("f1", "f2", "f3")):
+    for i, f in enumerate(FINGERS):
         out[f"preshape_{f}"] = _num(g.preshape[i]) if i < len(g.preshape) else None
     out["closed_spread"] = _num(c.spread)
-    for i, f in enumerate(("f1", "f2", "f3")):
+    for i, f in enumerate(FINGERS):
         out[f"closed_proximal_{f}"] = _num(c.proximal[i]) if i < len(c.proximal) else None
         out[f"closed_distal_{f}"] = _num(c.distal[i]) if i < len(c.distal) else None
     rest = runner.scene.object_pose
@@ -227,8 +232,8 @@ def _score_fields(scored) -> dict:
     out = {"contact_distances_mm": [_num(v) for v in scored.contact_distances_mm]}
     out.update({name: _num(scored.metrics[name]) for name in METRIC_NAMES})
     out.update({col: _num(scored.energies[col[7:]]) for col in ENERGY_COLUMNS})
-    out["gws_epsilon"] = _num(scored.epsilon)
-    out["force_closure"] = bool(scored.epsilon > 0)
+    out["gws_epsilon"] = _num(scored.gws_epsilon)
+    out["force_closure"] = bool(scored.gws_epsilon > 0)
     return out
 
 
@@ -320,7 +325,7 @@ def record_grasp(record: dict, hand: str = "barrett"):
     can be run again exactly."""
     from graspsim.sim.grasp import Grasp
 
-    preshape = [record[f"preshape_{f}"] for f in ("f1", "f2", "f3")]
+    preshape = [record[f"preshape_{f}"] for f in FINGERS]
     if hand != "barrett":  # fewer fingers: the missing columns are null
         preshape = [v for v in preshape if v is not None]
     return Grasp.restored(record["object"], [record[f"position_{a}"] for a in "xyz"],
@@ -373,13 +378,13 @@ def hand_null_columns(hand: str = "barrett") -> frozenset[str]:
     from graspsim.assets.hands import get_hand
 
     spec = get_hand(hand)
-    fingers = ("f1", "f2", "f3")[len(spec.fingers):]
+    fingers = FINGERS[len(spec.fingers):]
     out = {m for m in METRIC_NAMES if m not in spec.metrics}
     out |= {f"{kind}_{f}" for f in fingers for kind in ("preshape", "closed_proximal")}
     if not {"proximal", "travel"} & set(spec.joint_limits):  # a user hand: no finger joints
-        out |= {f"closed_proximal_{f}" for f in ("f1", "f2", "f3")}
+        out |= {f"closed_proximal_{f}" for f in FINGERS}
     if "distal" not in spec.joint_limits:
-        out |= {f"closed_distal_{f}" for f in ("f1", "f2", "f3")}
+        out |= {f"closed_distal_{f}" for f in FINGERS}
     return frozenset(out)
 
 
@@ -396,7 +401,7 @@ def check_table(table: pa.Table, hand: str = "barrett") -> list[str]:
             problems.append(f"{f.name}: type {table.schema.field(f.name).type}, not {f.type}")
     for row in table.to_pylist():
         gid = row["grasp_id"]
-        if row["status"] not in STATUSES:
+        if row["status"] not in RECORD_STATUSES:
             problems.append(f"{gid}: unknown status {row['status']!r}")
         for name in IDENTITY_COLUMNS:
             if row[name] is None:

@@ -21,6 +21,9 @@ from graspsim.integrity import _fix, planned_tests, problems, recorded
 
 @dataclasses.dataclass
 class VerifyReport:
+    """What :func:`verify` found: ``problems`` (the folder is damaged when there are any),
+    ``notes``, and per file its ``ok``, ``rows`` and ``bytes``."""
+
     root: Path
     problems: list[str]
     notes: list[str]
@@ -28,9 +31,11 @@ class VerifyReport:
 
     @property
     def ok(self) -> bool:
+        """True when no problem was found."""
         return not self.problems
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready data, with the command that rebuilds a damaged folder."""
         return {"dataset": str(self.root), "ok": self.ok, "problems": self.problems,
                 "notes": self.notes, "files": self.files,
                 "fix": _fix(self.root) if self.problems else None}

@@ -35,8 +35,10 @@ from graspsim.learn.experiment import (
     fit_split,
     run_experiment,
     split_thirds,
+    supported_config,
     surrogate_labels,
     truth_labels,
+    usable_thresholds,
 )
 from graspsim.learn.filtering import (
     UNDEFINED_PRECISION_POLICIES,
@@ -64,15 +66,6 @@ from graspsim.learn.synthetic import (
     make_surrogate_grasps,
     surrogate_trusted,
 )
-from graspsim.learn.tables import (
-    OutputDirError,
-    ThesisTable,
-    precision_recall_table,
-    predicted_points_table,
-    thesis_tables,
-    tpr_at_fpr_table,
-    write_report,
-)
 
 __all__ = [
     "Certificate",
@@ -90,12 +83,10 @@ __all__ = [
     "KDTreePartition",
     "LabelledGrasps",
     "LocalLogisticRegression",
-    "OutputDirError",
     "PrecisionFilter",
     "GuaranteedPrecisionFilter",
     "LearnThenTestFilter",
     "precision_lower_bound",
-    "ThesisTable",
     "accepted_leaves",
     "check_grasps",
     "config_from_mapping",
@@ -106,17 +97,14 @@ __all__ = [
     "load_config",
     "make_classifier",
     "make_surrogate_grasps",
-    "precision_recall_table",
-    "predicted_points_table",
     "rates",
     "read_grasps",
     "run_experiment",
     "split_thirds",
+    "supported_config",
     "surrogate_labels",
     "surrogate_trusted",
-    "thesis_tables",
     "tpr_at_fpr",
-    "tpr_at_fpr_table",
     "truth_labels",
-    "write_report",
+    "usable_thresholds",
 ]

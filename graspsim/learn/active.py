@@ -325,6 +325,6 @@ def pool_planner(features, surrogate_values, *, threshold: float, higher_is_succ
         model = make_classifier(classifier, bin_size=bin_size, random_state=seed)
         model.fit(X, y.astype(np.int64))
         predicted = model.predict_proba(X)[:, 1] >= prediction_cutoff
-    partition = KDTreePartition(max_points=bin_size).fit(X)
+    partition = KDTreePartition(bin_size=bin_size).fit(X)
     return TestPlanner(partition.apply(X), predicted, budget=budget,
                        n_leaves=partition.n_leaves_, random_state=random_state, **planner)

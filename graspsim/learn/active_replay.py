@@ -23,12 +23,13 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from graspsim.jsonfile import json_ready
 from graspsim.learn.active import STRATEGIES, TestPlanner
 from graspsim.learn.classifiers import make_classifier
 from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import split_thirds, surrogate_labels, truth_labels
 from graspsim.learn.kdtree import KDTreePartition
-from graspsim.learn.trust import json_ready, oriented, selection_summary, surrogate_labels_of
+from graspsim.learn.trust import oriented, selection_summary, surrogate_labels_of
 
 
 def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
@@ -61,7 +62,7 @@ def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                                     random_state=repeat).fit(X_pool, y_pool)
             pred_pool = model.predict_proba(X_pool)[:, 1] >= prediction_cutoff
             pred_held = model.predict_proba(X_held)[:, 1] >= prediction_cutoff
-        partition = KDTreePartition(max_points=bin_size).fit(X_pool)
+        partition = KDTreePartition(bin_size=bin_size).fit(X_pool)
         leaves_pool, leaves_held = partition.apply(X_pool), partition.apply(X_held)
         truth_pool, truth_held = truth[pool], truth[held]
         for b in budgets:

@@ -99,10 +99,8 @@ class GlobalGPClassifier(_PipelinePrediction, ClassifierMixin, BaseEstimator):
         n_restarts_optimizer: int = 0,
         random_state=None,
     ):
-        self.n_components = n_components
-        self.kernel = kernel
-        self.optimizer = optimizer
-        self.n_restarts_optimizer = n_restarts_optimizer
+        self.n_components, self.kernel = n_components, kernel
+        self.optimizer, self.n_restarts_optimizer = optimizer, n_restarts_optimizer
         self.random_state = random_state
 
     def fit(self, X, y) -> GlobalGPClassifier:
@@ -175,7 +173,7 @@ class LocalLogisticRegression(ClassifierMixin, BaseEstimator):
     """One ridge logistic regression per kd-tree leaf (thesis section 3.2.4). Binary only.
 
     Features are standardised once on the whole training set (not per leaf, which would blow up
-    the tiny spread of a small leaf), the kd-tree is built on the training set with ``max_points``
+    the tiny spread of a small leaf), the kd-tree is built on the training set with ``bin_size``
     and each leaf gets its own ``LogisticRegression(C)``. A point is routed to the model of the
     leaf it falls in. A leaf whose training points all have one class cannot fit a regression; it
     predicts the Laplace-smoothed frequency of the positive class, ``(k + s) / (m + 2 s)`` for ``k``
@@ -183,7 +181,7 @@ class LocalLogisticRegression(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    max_points : int, >= 2
+    bin_size : int, >= 2
         The kd-tree's bin size.
     C : float
         Inverse L2 regularisation strength of every leaf's regression.
@@ -206,12 +204,10 @@ class LocalLogisticRegression(ClassifierMixin, BaseEstimator):
     """
 
     def __init__(
-        self, max_points: int = 30, C: float = 1.0, smoothing: float = 1.0, max_iter: int = 1000
+        self, bin_size: int = 30, C: float = 1.0, smoothing: float = 1.0, max_iter: int = 1000
     ):
-        self.max_points = max_points
-        self.C = C
-        self.smoothing = smoothing
-        self.max_iter = max_iter
+        self.bin_size, self.C = bin_size, C
+        self.smoothing, self.max_iter = smoothing, max_iter
 
     def fit(self, X, y) -> LocalLogisticRegression:
         """Fit on ``X : (n, d) float`` and binary surrogate labels ``y : (n,)``."""
@@ -227,7 +223,7 @@ class LocalLogisticRegression(ClassifierMixin, BaseEstimator):
         positive = y == classes[1]
         self.scaler_ = StandardScaler().fit(X)
         Z = self.scaler_.transform(X)
-        self.partition_ = KDTreePartition(max_points=self.max_points).fit(X)
+        self.partition_ = KDTreePartition(bin_size=self.bin_size).fit(X)
         models: list[LogisticRegression | None] = []
         constant = np.full(self.partition_.n_leaves_, np.nan)
         for leaf, rows in enumerate(self.partition_.leaf_indices_):
@@ -286,5 +282,5 @@ def make_classifier(
     if name == "global_lr":
         return GlobalLogisticRegression(C=lr_c)
     if name == "local_lr":
-        return LocalLogisticRegression(max_points=bin_size, C=lr_c)
+        return LocalLogisticRegression(bin_size=bin_size, C=lr_c)
     raise ValueError(f"unknown classifier {name!r}; choose from {sorted(CLASSIFIER_LABELS)}")

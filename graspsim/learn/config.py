@@ -15,12 +15,19 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from graspsim.errors import ConfigError
+from graspsim.errors import ConfigError, refuse_unknown_keys, whole_number
 from graspsim.learn.classifiers import CLASSIFIER_LABELS
 from graspsim.learn.filtering import UNDEFINED_PRECISION_POLICIES
 from graspsim.tomlfile import read_toml
 
-#: The thesis' table settings (Table 4.1 and A.1: binSize=30, energy=30).
+#: The thesis' experiment (section 3.3), the defaults of :class:`ExperimentConfig`: its splits,
+#: its grid (kd-tree bin sizes, surrogate energy thresholds, precision cutoffs; None: no
+#: filtering) and the setting of its Tables 4.1 and A.1 (binSize=30, energy=30). The numbers the
+#: thesis reports live in :mod:`graspsim.report.thesis`.
+THESIS_N_SPLITS = 100
+THESIS_BIN_SIZES: tuple[int, ...] = (10, 20, 30, 40)
+THESIS_ENERGY_THRESHOLDS: tuple[float, ...] = (20.0, 30.0, 40.0)
+THESIS_CUTOFFS: tuple[float | None, ...] = (None, 0.5, 0.6, 0.7, 0.8, 0.9)
 THESIS_BIN_SIZE = 30
 THESIS_ENERGY_THRESHOLD = 30.0
 
@@ -36,7 +43,7 @@ class ExperimentConfig:
     seed : int
         Seed of the splits; split ``i`` depends only on ``seed`` and ``i``.
     bin_sizes : tuple of int
-        kd-tree ``max_points`` values.
+        kd-tree ``bin_size`` values.
     energy_thresholds : tuple of float
         Surrogate label: success when energy is below the threshold.
     precision_cutoffs : tuple of (float or None)
@@ -65,11 +72,11 @@ class ExperimentConfig:
         Leave out rows with non-finite values instead of refusing the table.
     """
 
-    n_splits: int = 100
+    n_splits: int = THESIS_N_SPLITS
     seed: int = 0
-    bin_sizes: tuple[int, ...] = (10, 20, 30, 40)
-    energy_thresholds: tuple[float, ...] = (20.0, 30.0, 40.0)
-    precision_cutoffs: tuple[float | None, ...] = (None, 0.5, 0.6, 0.7, 0.8, 0.9)
+    bin_sizes: tuple[int, ...] = THESIS_BIN_SIZES
+    energy_thresholds: tuple[float, ...] = THESIS_ENERGY_THRESHOLDS
+    precision_cutoffs: tuple[float | None, ...] = THESIS_CUTOFFS
     prediction_cutoff: float = 0.5
     success_threshold: float = 0.8
     fpr_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
@@ -84,10 +91,11 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "n_splits", _integer("n_splits", self.n_splits, minimum=1))
-        put(self, "seed", _integer("seed", self.seed, minimum=0))
+        put(self, "n_splits", whole_number("n_splits", self.n_splits, minimum=1))
+        put(self, "seed", whole_number("seed", self.seed, minimum=0))
         put(self, "bin_sizes", _unique("bin_sizes", [
-            _integer("bin_sizes", v, minimum=2) for v in _sequence("bin_sizes", self.bin_sizes)
+            whole_number("bin_sizes", v, minimum=2)
+            for v in _sequence("bin_sizes", self.bin_sizes)
         ]))
         put(self, "energy_thresholds", _unique("energy_thresholds", [
             _number("energy_thresholds", v)
@@ -116,8 +124,8 @@ class ExperimentConfig:
                 f"{list(UNDEFINED_PRECISION_POLICIES)}"
             )
         put(self, "lr_c", _number("lr_c", self.lr_c, minimum=0.0, strict=True))
-        put(self, "gp_restarts", _integer("gp_restarts", self.gp_restarts, minimum=0))
-        put(self, "n_jobs", _integer("n_jobs", self.n_jobs, minimum=-1))
+        put(self, "gp_restarts", whole_number("gp_restarts", self.gp_restarts, minimum=0))
+        put(self, "n_jobs", whole_number("n_jobs", self.n_jobs, minimum=-1))
         if self.n_jobs == 0:
             raise ConfigError("n_jobs: 0 workers is not possible; use a positive number or -1")
         if not isinstance(self.drop_nonfinite, bool):
@@ -155,12 +163,7 @@ class ExperimentConfig:
 
 def config_from_mapping(settings: Mapping, *, where: str = "config") -> ExperimentConfig:
     """An :class:`ExperimentConfig` from TOML-style keys; unknown keys are refused by name."""
-    known = {f.name for f in fields(ExperimentConfig)}
-    unknown = sorted(set(settings) - known)
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown key(s) {unknown}; known keys are {sorted(known)}"
-        )
+    refuse_unknown_keys(settings, ExperimentConfig, "key(s)", where=where)
     return ExperimentConfig(**dict(settings))
 
 
@@ -202,14 +205,6 @@ def _unique(key: str, values: list) -> tuple:
     return tuple(values)
 
 
-def _integer(key: str, value, minimum: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ConfigError(f"{key}: expected an integer, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ConfigError(f"{key}: {value} is below the minimum {minimum}")
-    return int(value)
-
-
 def _number(key: str, value, minimum=None, maximum=None, strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigError(f"{key}: expected a number, got {value!r}")
@@ -226,7 +221,7 @@ def _number(key: str, value, minimum=None, maximum=None, strict: bool = False) -
 def _table_value(key: str, value, grid: tuple, thesis_value, integer: bool):
     if value is None:
         return min(grid, key=lambda v: (abs(v - thesis_value), v))
-    value = _integer(key, value) if integer else _number(key, value)
+    value = whole_number(key, value) if integer else _number(key, value)
     if value not in grid:
         grid_key = "bin_sizes" if integer else "energy_thresholds"
         raise ConfigError(f"{key}: {value} is not in {grid_key} {list(grid)}; add it there")

@@ -50,6 +50,8 @@ class LabelledGrasps:
         Path or description of the table.
     n_dropped : int
         Rows left out because a value was not finite (only with ``drop_nonfinite``).
+    kept_rows : (n,) int or None
+        Positions in the source table of the rows kept (None: every row, in order).
     """
 
     features: np.ndarray
@@ -60,10 +62,18 @@ class LabelledGrasps:
     truth_column: str = TRUTH_COLUMN
     source: str = "<memory>"
     n_dropped: int = 0
+    kept_rows: np.ndarray | None = None
 
     @property
     def n_rows(self) -> int:
         return int(self.features.shape[0])
+
+    def description(self) -> dict:
+        """Where the table came from and what it holds: ``n_rows``, ``n_dropped``, ``source``,
+        ``feature_names``, ``surrogate_column``, ``truth_column`` (a result's provenance)."""
+        return {"n_rows": self.n_rows, "n_dropped": self.n_dropped, "source": self.source,
+                "feature_names": self.feature_names, "surrogate_column": self.surrogate_column,
+                "truth_column": self.truth_column}
 
     def columns(self) -> dict[str, np.ndarray]:
         """The table as named ``(n,)`` columns (to write it as CSV or Parquet)."""
@@ -155,6 +165,7 @@ def grasps_from_columns(
         truth_column=truth,
         source=source,
         n_dropped=n_bad,
+        kept_rows=np.flatnonzero(finite),
     )
 
 

@@ -28,6 +28,7 @@ from graspsim.learn.filtering import PrecisionFilter, accepted_leaves, leaf_prec
 from graspsim.learn.kdtree import KDTreePartition
 from graspsim.learn.metrics import confusion_counts, tpr_at_fpr
 from graspsim.learn.results import ExperimentResult
+from graspsim.schema import held
 
 #: The thirds of every split, in the order of the shuffled rows.
 SPLIT_PARTS: tuple[str, ...] = ("train", "calibration", "test")
@@ -58,7 +59,7 @@ def surrogate_labels(energy: np.ndarray, threshold: float) -> np.ndarray:
 
 def truth_labels(success_rate: np.ndarray, success_threshold: float = 0.8) -> np.ndarray:
     """Ground-truth success: ``success_rate : (n,) float`` at least the threshold -> bool."""
-    return np.asarray(success_rate) >= success_threshold
+    return held(success_rate, success_threshold)
 
 
 def check_grasps(grasps: LabelledGrasps, config: ExperimentConfig) -> None:
@@ -86,6 +87,46 @@ def check_grasps(grasps: LabelledGrasps, config: ExperimentConfig) -> None:
                 f"({k} of {n} grasps have {grasps.surrogate_column} below it; energies span "
                 f"[{low:g}, {high:g}]); choose energy_thresholds inside that range"
             )
+
+
+def usable_thresholds(grasps: LabelledGrasps, config: ExperimentConfig
+                      ) -> tuple[tuple[float, ...], dict[float, str]]:
+    """The energy thresholds the experiment can use on ``grasps``, and why the others cannot.
+
+    :func:`run_experiment` refuses a grid in which some split's training third has a single
+    surrogate class (every grasp above, or every grasp below, the threshold). That is known
+    before any fitting, from the splits' rows.
+    """
+    dropped = {}
+    trains = [split_thirds(grasps.n_rows, k, config.seed)["train"]
+              for k in range(config.n_splits)]
+    for threshold in config.energy_thresholds:
+        labels = surrogate_labels(grasps.energy, threshold)
+        below_all = int(labels.sum())
+        for k, rows in enumerate(trains):
+            y = labels[rows]
+            if y.min() == y.max():
+                dropped[threshold] = (
+                    f"{below_all} of {grasps.n_rows} grasps have energy below {threshold:g}; the "
+                    f"training third of split {k} has {'none' if y.max() == 0 else 'only those'}")
+                break
+    kept = tuple(t for t in config.energy_thresholds if t not in dropped)
+    return kept, dropped
+
+
+def supported_config(grasps: LabelledGrasps, config: ExperimentConfig
+                     ) -> tuple[ExperimentConfig, dict[float, str]]:
+    """``config`` less the energy thresholds ``grasps`` cannot support (:func:`usable_thresholds`)
+    and why each was left out; DatasetError when none is left."""
+    kept, dropped = usable_thresholds(grasps, config)
+    if not kept:
+        raise DatasetError(
+            "no energy threshold of " + str([f"{t:g}" for t in config.energy_thresholds])
+            + " splits every training third into both surrogate classes ("
+            + "; ".join(dropped.values()) + "); generate more grasps")
+    if dropped:
+        config = config.replace(energy_thresholds=kept)
+    return config, dropped
 
 
 def _fit_on_surrogate(name, X, y, *, bin_size, config, split, threshold):
@@ -127,7 +168,7 @@ def _evaluate_split_single_thread(X, energy, truth, split: int, config: Experime
     seconds = np.zeros((n_thr, n_clf))
     n_warnings = np.zeros((n_thr, n_clf), dtype=np.int64)
 
-    partitions = [KDTreePartition(max_points=b).fit(X_train) for b in config.bin_sizes]
+    partitions = [KDTreePartition(bin_size=b).fit(X_train) for b in config.bin_sizes]
     leaves_cal = [p.apply(X_cal) for p in partitions]
     leaves_test = [p.apply(X_test) for p in partitions]
     n_leaves = np.array([p.n_leaves_ for p in partitions], dtype=np.int64)
@@ -200,21 +241,9 @@ def run_experiment(
         np.stack(arrays) for arrays in zip(*outcomes, strict=True)
     )
     return ExperimentResult(
-        config=config,
-        counts=counts,
-        tpr_at_fpr=tpr,
-        undefined_leaves=undefined,
-        n_leaves=n_leaves,
-        seconds=seconds,
-        convergence_warnings=n_warnings,
-        n_rows=grasps.n_rows,
-        n_dropped=grasps.n_dropped,
-        source=grasps.source,
-        feature_names=grasps.feature_names,
-        surrogate_column=grasps.surrogate_column,
-        truth_column=grasps.truth_column,
-        elapsed_seconds=elapsed,
-    )
+        config=config, counts=counts, tpr_at_fpr=tpr, undefined_leaves=undefined,
+        n_leaves=n_leaves, seconds=seconds, convergence_warnings=n_warnings,
+        elapsed_seconds=elapsed, **grasps.description())
 
 
 @dataclass(frozen=True)
@@ -282,14 +311,7 @@ def fit_split(
             classifier, X_train, y_train, bin_size=bin_size, config=config, split=split,
             threshold=energy_threshold,
         )
-    partition = KDTreePartition(max_points=bin_size).fit(X_train)
-    return FittedSplit(
-        split=split,
-        rows=rows,
-        classifier=model,
-        partition=partition,
-        grasps=grasps,
-        config=config,
-        bin_size=bin_size,
-        energy_threshold=float(energy_threshold),
-    )
+    partition = KDTreePartition(bin_size=bin_size).fit(X_train)
+    return FittedSplit(split=split, rows=rows, classifier=model, partition=partition,
+                       grasps=grasps, config=config, bin_size=bin_size,
+                       energy_threshold=float(energy_threshold))

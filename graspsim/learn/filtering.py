@@ -20,8 +20,8 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils.validation import check_is_fitted
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 #: Policies for leaves whose calibration precision is undefined.
 UNDEFINED_PRECISION_POLICIES: tuple[str, ...] = ("abstain", "accept")
@@ -104,15 +104,50 @@ def _check_fraction(name: str, value, allow_none: bool = False) -> None:
 class SelectivePrediction:
     """Prediction for a fitted filter over ``classifier`` and ``partition``: every point gets the
     wrapped classifier's label at ``prediction_cutoff``; ``accept`` says where it stands (the
-    fitted ``leaf_accepted_``). Shared by the thesis' and the guaranteed filter."""
+    fitted ``leaf_accepted_``). Shared by the thesis' and the guaranteed filter.
+
+    With ``prefit=True`` (the thesis' use) the wrapped classifier and partition are fitted
+    already, on the training third with the surrogate label, and ``fit`` only calibrates; with
+    ``prefit=False`` ``fit`` first fits clones of them on its own ``(X, y)`` (scikit-learn's
+    clone-and-fit contract, as ``SelectFromModel(prefit=False)``). Either way the fitted ones are
+    ``classifier_`` and ``partition_``."""
+
+    def _calibration_truth(self, X, y) -> tuple[np.ndarray, np.ndarray]:
+        """Check ``(X, y)``, set ``classifier_``, ``partition_`` and ``classes_``; returns ``X``
+        as floats and the ground truth ``y == classes_[1]``."""
+        X, y = validate_data(self, X, y, dtype=np.float64)
+        if self.prefit:
+            check_is_fitted(self.classifier)
+            check_is_fitted(self.partition)
+            self.classifier_, self.partition_ = self.classifier, self.partition
+        else:
+            self.classifier_ = clone(self.classifier).fit(X, y)
+            self.partition_ = clone(self.partition).fit(X)
+        classes = np.asarray(self.classifier_.classes_)
+        if len(classes) != 2:
+            raise ValueError("Only binary classification is supported: the classifier has "
+                             f"classes {classes.tolist()}")
+        unknown = np.setdiff1d(np.unique(y), classes)
+        if unknown.size:
+            raise ValueError(
+                f"ground truth labels {unknown.tolist()} are not among the classifier's classes "
+                f"{classes.tolist()}"
+            )
+        self.classes_ = classes
+        return X, y == classes[1]
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.classifier_tags.multi_class = False
+        return tags
 
     def _positive(self, X) -> np.ndarray:
-        return self.classifier.predict_proba(X)[:, 1] >= self.prediction_cutoff
+        return self.classifier_.predict_proba(X)[:, 1] >= self.prediction_cutoff
 
     def predict_proba(self, X) -> np.ndarray:
         """The wrapped classifier's probabilities, ``(n, 2)``, for every point."""
         check_is_fitted(self, "leaf_accepted_")
-        return self.classifier.predict_proba(X)
+        return self.classifier_.predict_proba(X)
 
     def predict(self, X) -> np.ndarray:
         """Label of every point of ``X : (n, d)`` at the prediction cutoff -> ``(n,)``."""
@@ -122,7 +157,7 @@ class SelectivePrediction:
     def accept(self, X) -> np.ndarray:
         """Whether the filter predicts each point: ``X : (n, d)`` -> ``(n,) bool``."""
         check_is_fitted(self, "leaf_accepted_")
-        return self.leaf_accepted_[self.partition.apply(X)]
+        return self.leaf_accepted_[self.partition_.apply(X)]
 
     def predict_selective(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Labels and accept mask: ``X : (n, d)`` -> ``((n,) labels, (n,) bool)``.
@@ -142,18 +177,23 @@ class PrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    classifier : fitted binary classifier with ``predict_proba``
+    classifier : binary classifier with ``predict_proba``, fitted unless ``prefit=False``
         ``classes_[1]`` is the positive class (success).
-    partition : fitted :class:`~graspsim.learn.kdtree.KDTreePartition` (anything with ``apply``)
+    partition : :class:`~graspsim.learn.kdtree.KDTreePartition` (anything with ``apply``),
+        fitted unless ``prefit=False``
     precision_cutoff : float in [0, 1] or None
         Leaves with calibration precision below it are abstained; None keeps all leaves.
     prediction_cutoff : float in [0, 1]
         Probability of the positive class at or above which a point is predicted positive.
     undefined_precision : "accept" or "abstain"
         Policy for leaves without a positive calibration prediction ("accept": the thesis' rule).
+    prefit : bool
+        True: ``classifier`` and ``partition`` are fitted already and ``fit`` only calibrates
+        (NotFittedError otherwise); False: ``fit`` fits clones of them on its ``(X, y)`` first.
 
     Attributes
     ----------
+    classifier_, partition_ : the fitted classifier and partition
     classes_ : (2,) array
         The wrapped classifier's classes.
     leaf_precision_ : (n_leaves,) float
@@ -173,11 +213,10 @@ class PrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
         precision_cutoff: float | None = 0.8,
         prediction_cutoff: float = 0.5,
         undefined_precision: str = "accept",
+        prefit: bool = True,
     ):
-        self.classifier = classifier
-        self.partition = partition
-        self.precision_cutoff = precision_cutoff
-        self.prediction_cutoff = prediction_cutoff
+        self.classifier, self.partition, self.prefit = classifier, partition, prefit
+        self.precision_cutoff, self.prediction_cutoff = precision_cutoff, prediction_cutoff
         self.undefined_precision = undefined_precision
 
     def fit(self, X, y) -> PrecisionFilter:
@@ -185,25 +224,11 @@ class PrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstimator):
         _check_fraction("precision_cutoff", self.precision_cutoff, allow_none=True)
         _check_fraction("prediction_cutoff", self.prediction_cutoff)
         _check_policy(self.undefined_precision)
-        check_is_fitted(self.classifier)
-        check_is_fitted(self.partition)
-        classes = np.asarray(self.classifier.classes_)
-        if len(classes) != 2:
-            raise ValueError(f"the classifier must be binary, it has classes {classes.tolist()}")
-        y = np.asarray(y)
-        if y.ndim != 1 or len(y) != len(X):
-            raise ValueError(f"y must be 1-D with one label per row of X, got shape {y.shape}")
-        unknown = np.setdiff1d(np.unique(y), classes)
-        if unknown.size:
-            raise ValueError(
-                f"ground truth labels {unknown.tolist()} are not among the classifier's classes "
-                f"{classes.tolist()}"
-            )
-        self.classes_ = classes
+        X, truth = self._calibration_truth(X, y)
         predicted = self._positive(X)
-        leaves = self.partition.apply(X)
+        leaves = self.partition_.apply(X)
         self.leaf_precision_, self.leaf_predicted_ = leaf_precision(
-            leaves, predicted, y == classes[1], self.partition.n_leaves_
+            leaves, predicted, truth, self.partition_.n_leaves_
         )
         self.leaf_accepted_ = accepted_leaves(
             self.leaf_precision_, self.precision_cutoff, self.undefined_precision

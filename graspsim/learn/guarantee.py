@@ -40,7 +40,6 @@ import numbers
 import numpy as np
 from scipy.stats import beta
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils.validation import check_is_fitted
 
 from graspsim.learn.filtering import SelectivePrediction, _check_fraction
 
@@ -115,8 +114,9 @@ class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstima
 
     Parameters
     ----------
-    classifier : fitted binary classifier with ``predict_proba``
-    partition : fitted :class:`~graspsim.learn.kdtree.KDTreePartition` (anything with ``apply``)
+    classifier : binary classifier with ``predict_proba``, fitted unless ``prefit=False``
+    partition : :class:`~graspsim.learn.kdtree.KDTreePartition` (anything with ``apply``),
+        fitted unless ``prefit=False``
     target : float in (0, 1)
         Precision to certify.
     delta : float in (0, 1)
@@ -127,9 +127,13 @@ class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstima
         Share of the calibration rows that orders the leaves; the rest tests.
     random_state : int
         Seed of the ordering / testing split of the calibration rows.
+    prefit : bool
+        As :class:`~graspsim.learn.filtering.PrecisionFilter`'s: False fits clones of the
+        classifier and partition on ``fit``'s ``(X, y)`` first.
 
     Attributes
     ----------
+    classifier_, partition_ : the fitted classifier and partition
     classes_ : (2,) array
     leaf_order_ : (n_leaves,) int
         Leaves from the most to the least promising (ordering part).
@@ -143,13 +147,10 @@ class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstima
 
     def __init__(self, classifier, partition, target: float = 0.9, delta: float = 0.1,
                  prediction_cutoff: float = 0.5, order_fraction: float = 0.5,
-                 random_state: int = 0):
-        self.classifier = classifier
-        self.partition = partition
-        self.target = target
-        self.delta = delta
-        self.prediction_cutoff = prediction_cutoff
-        self.order_fraction = order_fraction
+                 random_state: int = 0, prefit: bool = True):
+        self.classifier, self.partition, self.prefit = classifier, partition, prefit
+        self.target, self.delta = target, delta
+        self.prediction_cutoff, self.order_fraction = prediction_cutoff, order_fraction
         self.random_state = random_state
 
     def _check_params(self) -> None:
@@ -164,24 +165,10 @@ class GuaranteedPrecisionFilter(SelectivePrediction, ClassifierMixin, BaseEstima
     def fit(self, X, y) -> GuaranteedPrecisionFilter:
         """Certify on ``X : (n, d) float`` with ground truth ``y : (n,)`` in ``classes_``."""
         self._check_params()
-        check_is_fitted(self.classifier)
-        check_is_fitted(self.partition)
-        classes = np.asarray(self.classifier.classes_)
-        if len(classes) != 2:
-            raise ValueError(f"the classifier must be binary, it has classes {classes.tolist()}")
-        X = np.asarray(X, dtype=np.float64)
-        y = np.asarray(y)
-        if y.ndim != 1 or len(y) != len(X):
-            raise ValueError(f"y must be 1-D with one label per row of X, got shape {y.shape}")
-        unknown = np.setdiff1d(np.unique(y), classes)
-        if unknown.size:
-            raise ValueError(f"ground truth labels {unknown.tolist()} are not among the "
-                             f"classifier's classes {classes.tolist()}")
-        self.classes_ = classes
-        truth = y == classes[1]
+        X, truth = self._calibration_truth(X, y)
         predicted = self._positive(X)
-        leaves = self.partition.apply(X)
-        n_leaves = self.partition.n_leaves_
+        leaves = self.partition_.apply(X)
+        n_leaves = self.partition_.n_leaves_
 
         def counts(rows):
             tp = np.bincount(leaves[rows & predicted & truth], minlength=n_leaves)

@@ -12,15 +12,15 @@ The tree is built exactly as the thesis' pseudocode::
 Two notes on the thesis' text:
 
 - The prose says "every node in the tree contains at most maxPoints", the pseudocode makes a
-  leaf when ``|x| < maxPoints``. We follow the pseudocode: a node of exactly ``max_points``
-  points is split, so every leaf holds *fewer* than ``max_points`` points (but see the guard).
+  leaf when ``|x| < maxPoints``. We follow the pseudocode: a node of exactly ``bin_size``
+  points is split, so every leaf holds *fewer* than ``bin_size`` points (but see the guard).
 - The pseudocode does not say what to do when the split is degenerate. The right side can never be
   empty (the largest value is ``>=`` the median), but the left side is empty whenever at least half
   of the values equal the smallest one (ties, for example a metric that is often exactly 0). The
   guard: try the following dimensions in cyclic order and split on the first one whose left side
   is non-empty; the children then continue with the dimension after the one used. If no dimension
   separates the points (all of them are identical), the node becomes a leaf even though it holds
-  ``max_points`` or more points. This is the only way a leaf can reach ``max_points``.
+  ``bin_size`` or more points. This is the only way a leaf can reach ``bin_size``.
 
 The median is :func:`numpy.median` (the mean of the two middle values for an even count), so the
 partition does not change under a per-feature increasing affine map such as standardisation: it
@@ -41,7 +41,7 @@ class KDTreePartition(BaseEstimator):
 
     Parameters
     ----------
-    max_points : int, >= 2
+    bin_size : int, >= 2
         The thesis' ``maxPoints`` ("bin size"): a node with fewer points is a leaf.
 
     Attributes
@@ -64,19 +64,19 @@ class KDTreePartition(BaseEstimator):
         Number of splits on the longest root-to-leaf path.
     """
 
-    def __init__(self, max_points: int = 30):
-        self.max_points = max_points
+    def __init__(self, bin_size: int = 30):
+        self.bin_size = bin_size
 
     def fit(self, X, y=None) -> KDTreePartition:
         """Build the tree on ``X : (n, d) float`` (finite). ``y`` is ignored."""
         if (
-            not isinstance(self.max_points, numbers.Integral)
-            or isinstance(self.max_points, bool)
-            or self.max_points < 2
+            not isinstance(self.bin_size, numbers.Integral)
+            or isinstance(self.bin_size, bool)
+            or self.bin_size < 2
         ):
-            raise ValueError(f"max_points must be an integer >= 2, got {self.max_points!r}")
+            raise ValueError(f"bin_size must be an integer >= 2, got {self.bin_size!r}")
         X = validate_data(self, X, dtype=np.float64)
-        max_points = int(self.max_points)
+        bin_size = int(self.bin_size)
         n, d = X.shape
 
         split_dim: list[int] = []
@@ -102,7 +102,7 @@ class KDTreePartition(BaseEstimator):
         while stack:
             node, rows, dim, level = stack.pop()
             depth = max(depth, level)
-            split = None if len(rows) < max_points else _median_split(X, rows, dim)
+            split = None if len(rows) < bin_size else _median_split(X, rows, dim)
             if split is None:
                 node_leaf[node] = len(leaves)
                 leaves.append(rows)

@@ -57,11 +57,8 @@ class LearnThenTestFilter(ClassifierMixin, BaseEstimator):
 
     def __init__(self, classifier, target: float = 0.9, delta: float = 0.1,
                  prediction_cutoff: float = 0.5, step: float = 0.01):
-        self.classifier = classifier
-        self.target = target
-        self.delta = delta
-        self.prediction_cutoff = prediction_cutoff
-        self.step = step
+        self.classifier, self.target, self.delta = classifier, target, delta
+        self.prediction_cutoff, self.step = prediction_cutoff, step
 
     def _check_params(self) -> None:
         for name in ("target", "delta", "prediction_cutoff", "step"):

@@ -85,6 +85,13 @@ class ExperimentResult:
     truth_column: str
     elapsed_seconds: float
 
+    def table_setting(self, bin_size: int | None = None,
+                      energy_threshold: float | None = None) -> tuple[int, float]:
+        """``(bin_size, energy_threshold)``, each defaulting to the config's table setting."""
+        cfg = self.config
+        return (cfg.table_bin_size if bin_size is None else bin_size,
+                cfg.table_energy_threshold if energy_threshold is None else energy_threshold)
+
     def index(self, classifier: str, bin_size: int, energy_threshold: float, cutoff):
         """Positions ``(t, c, b, k)`` of a cell in the arrays; KeyError if not in the grid."""
         cfg = self.config

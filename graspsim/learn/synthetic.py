@@ -51,12 +51,7 @@ def make_surrogate_grasps(
     energy = np.where(trusted, energy_trusted, rng.uniform(5.0, 55.0, n_rows))
     success_rate = rng.binomial(N_TRIALS, p) / N_TRIALS
     names = tuple(METRIC_NAMES[j] if j < len(METRIC_NAMES) else f"x{j}" for j in range(n_features))
-    return LabelledGrasps(
-        features=X,
-        energy=energy,
-        success_rate=success_rate,
-        feature_names=names,
-        surrogate_column=SURROGATE_COLUMN,
-        truth_column=TRUTH_COLUMN,
-        source=f"synthetic(n_rows={n_rows}, n_features={n_features})",
-    )
+    return LabelledGrasps(features=X, energy=energy, success_rate=success_rate,
+                          feature_names=names, surrogate_column=SURROGATE_COLUMN,
+                          truth_column=TRUTH_COLUMN,
+                          source=f"synthetic(n_rows={n_rows}, n_features={n_features})")

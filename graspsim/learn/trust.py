@@ -31,6 +31,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
+from graspsim.jsonfile import json_ready
 from graspsim.learn.config import ExperimentConfig
 from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
@@ -137,11 +138,6 @@ def surrogate_labels_of(surrogate: str, threshold: float, higher_is_success: boo
     """The record fields that say which surrogate label was trusted."""
     return {"surrogate": surrogate, "threshold": threshold,
             "direction": "higher" if higher_is_success else "lower"}
-
-
-def json_ready(record: dict) -> dict:
-    """An undefined number (NaN) as None, so the records go to JSON as they are."""
-    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in record.items()}
 
 
 def selection_summary(runs, labels: dict, *, target: float, delta: float, skipped: int) -> dict:

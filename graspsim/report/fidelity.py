@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from graspsim.schema import held
+
 #: Physical anchors (../shared/reference/shake-tests.md).
 ANCHORS = {
     "physical_base_rate": 0.44,        # share of grasps at >= 0.8, OSU replication
@@ -56,7 +58,7 @@ def alignment_deg(quaternions: np.ndarray, principal_axes: np.ndarray,
     cross-section (``principal_extents`` e2 and e3 within 15%, as the plausible sampler's rule)
     every direction across e1 is a principal one: the angle is to e1 or to the plane across it.
     """
-    from graspsim.sim.grasp import quat_to_mat
+    from graspsim.rotations import quat_to_mat
     from graspsim.sim.plausible import ROUND
 
     axes = np.asarray(principal_axes, dtype=float)
@@ -82,9 +84,10 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def _rates(rate: np.ndarray, threshold: float) -> dict:
-    held = int(np.sum(rate >= threshold - 1e-9))
-    return {"n": int(len(rate)), "base_rate": float(np.mean(rate >= threshold - 1e-9)),
-            "base_rate_95": wilson(held, len(rate)),
+    success = held(rate, threshold)
+    n_held = int(np.sum(success))
+    return {"n": int(len(rate)), "base_rate": float(np.mean(success)),
+            "base_rate_95": wilson(n_held, len(rate)),
             "intermediate": float(np.mean((rate > 0) & (rate < 1))),
             "zero": float(np.mean(rate == 0)), "mean": float(np.mean(rate))}
 

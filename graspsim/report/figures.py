@@ -43,6 +43,7 @@ from graspsim.learn.classifiers import CLASSIFIER_LABELS
 from graspsim.learn.experiment import fit_split
 from graspsim.learn.results import mean_std
 from graspsim.report.thesis import THESIS_TABLE_A_1
+from graspsim.schema import held
 
 #: Resolution of the PNGs.
 DPI = 150
@@ -119,7 +120,7 @@ def success_rate_histogram(success_rate: Sequence[float], stem: str | Path,
     fig = _new_figure(6.4, 4.0)
     ax = fig.add_subplot()
     edges = (np.arange(n + 2) - 0.5) / n
-    successes = rates >= success_threshold - 1e-9
+    successes = held(rates, success_threshold)
     ax.hist([rates[~successes], rates[successes]], bins=edges, stacked=True,
             color=["tab:red", "tab:blue"], edgecolor="white",
             label=[f"failure (< {success_threshold:g}): {int((~successes).sum())}",

@@ -21,11 +21,12 @@ GRASP_COLUMNS = ("object", "index", "spread", "success_rate", "energy_contact")
 
 def grasp_from_row(row: dict):
     """The :class:`graspsim.Grasp` of a dataset row (a dict of its columns)."""
+    from graspsim.assets.hand import FINGERS
     from graspsim.sim import Grasp
 
     return Grasp(row["object"], [row[f"position_{a}"] for a in "xyz"],
                  [row[f"quaternion_{a}"] for a in "wxyz"], row["spread"],
-                 [row[f"preshape_{f}"] for f in ("f1", "f2", "f3")],
+                 [row[f"preshape_{f}"] for f in FINGERS],
                  name=f"{row['object']} #{row['index']}")
 
 

@@ -38,7 +38,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from graspsim.errors import ConfigError, GraspsimError
+from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.grasp import Grasp, GraspError, check_grasp
 from graspsim.sim.rollout import STATE_SPEC, TrialRunner
@@ -129,9 +129,9 @@ def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None) -
     table) and GraspError when the simulation went unstable before the last frame.
     """
     phases = tuple(phases)
-    unknown = [p for p in phases if p not in PHASES]
-    if unknown or not phases:
-        raise ConfigError(f"unknown key frame(s) {unknown or phases}: known are {list(PHASES)}")
+    if not phases:
+        raise ConfigError(f"no key frame asked for: choose from {list(PHASES)}")
+    refuse_unknown_keys(phases, PHASES, "key frame(s)")
     config = config or ShakeConfig()
     check_grasp(grasp)
     runner = TrialRunner(shake_scene(grasp.object, config.scene, grasp.hand), config)

@@ -34,199 +34,63 @@ The outputs of stages 3-7 are written into a temporary folder inside ``DIR`` and
 only when all are written; the dataset is durable on its own (journal). ``DIR`` may be new, empty,
 hold only a dataset, or hold an earlier reproduction; anything else is refused before any work.
 
-Configs: ``--config`` is a generation TOML (``[dataset]``, ``[sampler]``, ``[shake]``, read by
-:func:`graspsim.data.load_config`); an optional ``[evaluate]`` table in the same file sets the
-experiment (the keys of :class:`graspsim.learn.ExperimentConfig`), which otherwise takes the
-thesis' defaults (as ``experiments/evaluate.toml``). ``--quick`` reads ``experiments/quick.toml``
-(unless ``--config`` is given), raises ``grasps_per_object`` to at least
-:data:`QUICK_GRASPS_PER_OBJECT` so the experiment has rows to split, and shrinks the grid
-(:data:`QUICK_EXPERIMENT`).
+The settings, the folder checks, the stage log and the provenance are in
+:mod:`graspsim.report.reproduction`; the learning in :mod:`graspsim.learn`; the tables in
+:mod:`graspsim.report.tables`; ``report.md`` in :mod:`graspsim.report.markdown`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import datetime
-import json
-import os
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+from graspsim.jsonfile import write_json
+from graspsim.report.reproduction import (
+    QUICK_EXPERIMENT,
+    ReproduceDirError,
+    ReproduceSettings,
+    StageLog,
+    check_out_dir,
+    load_settings,
+    move_into_place,
+    provenance,
+    written_files,
+)
 
-from graspsim.errors import ConfigError, GraspsimError
-from graspsim.paths import EXPERIMENTS_DIR
-from graspsim.tomlfile import read_toml
+__all__ = ["QUICK_EXPERIMENT", "ReproduceDirError", "ReproduceResult", "ReproduceSettings",
+           "check_out_dir", "load_settings", "reproduce"]
 
-THESIS_CONFIG = EXPERIMENTS_DIR / "thesis.toml"
-QUICK_CONFIG = EXPERIMENTS_DIR / "quick.toml"
-#: ``--quick`` raises the config's grasps per object to at least this.
-QUICK_GRASPS_PER_OBJECT = 20
-#: ``--quick``'s experiment grid (the thesis' table setting 30 / 30 stays in it).
-QUICK_EXPERIMENT = {"n_splits": 10, "bin_sizes": (10, 30), "energy_thresholds": (20.0, 30.0, 40.0)}
 #: Grasps pictured in Figure 4.2, and their render size (pixels).
 N_RENDERS = 6
 RENDER_SIZE = (320, 240)
-FORMAT = "graspsim-reproduce"
-#: What ``DIR`` may hold: the dataset, and (with ``reproduce.json``) an earlier reproduction.
-OUTPUTS = ("figures", "tables", "experiment", "findings.json", "fidelity.json", "trust.json",
-           "report.md", "reproduce.json")
-STAGES = ("objects", "dataset", "experiment", "figures", "fidelity", "trust", "report")
-
-
-class ReproduceDirError(GraspsimError):
-    """An output folder that holds something other than a reproduction."""
-
-
-@dataclasses.dataclass(frozen=True)
-class ReproduceSettings:
-    """The generation config, the experiment config and where they came from."""
-
-    generate: object  # graspsim.data.GenerateConfig
-    experiment: object  # graspsim.learn.ExperimentConfig
-    config_path: Path
-    quick: bool
-
-
-def load_settings(config: str | Path | None = None, *, quick: bool = False,
-                  workers: int | None = None) -> ReproduceSettings:
-    """Read the generation config and its optional ``[evaluate]`` table; apply ``--quick``."""
-    from graspsim.data import GenerateConfig
-    from graspsim.learn.config import config_from_document
-
-    path = Path(config) if config is not None else (QUICK_CONFIG if quick else THESIS_CONFIG)
-    document = read_toml(path)
-    generate = GenerateConfig.from_dict(document, where=str(path))
-    experiment = config_from_document(document, where=str(path))
-    if quick:
-        n = max(generate.dataset.grasps_per_object, QUICK_GRASPS_PER_OBJECT)
-        generate = generate.replace_dataset(grasps_per_object=n)
-        experiment = experiment.replace(
-            n_splits=min(experiment.n_splits, QUICK_EXPERIMENT["n_splits"]),
-            bin_sizes=QUICK_EXPERIMENT["bin_sizes"],
-            energy_thresholds=QUICK_EXPERIMENT["energy_thresholds"],
-            table_bin_size=30, table_energy_threshold=30.0,
-        )
-    if workers is not None:
-        if workers < 1:
-            raise ConfigError(f"--workers must be at least 1, got {workers}")
-        experiment = experiment.replace(n_jobs=workers)
-    return ReproduceSettings(generate, experiment, path, quick)
-
-
-def check_out_dir(out: str | Path) -> Path:
-    """Refuse an ``out`` that is a file or holds anything but a dataset or a reproduction."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ReproduceDirError(f"--out {out} is a file; give a folder")
-    if not out.exists():
-        return out
-    names = {p.name for p in out.iterdir() if not p.name.startswith(".reproduce-")}
-    ours = False
-    if "reproduce.json" in names:
-        try:
-            ours = json.loads((out / "reproduce.json").read_text()).get("format") == FORMAT
-        except (OSError, json.JSONDecodeError, AttributeError):
-            ours = False
-    allowed = {"dataset", *OUTPUTS} if ours else {"dataset"}
-    foreign = sorted(names - allowed)
-    if foreign:
-        raise ReproduceDirError(
-            f"--out {out} holds {foreign[:5]}{' ...' if len(foreign) > 5 else ''}, which is not "
-            "a graspsim reproduction; give a new or empty folder, or one that holds only a "
-            "graspsim dataset in dataset/")
-    return out
-
-
-class _Log:
-    """Stage lines on ``stream`` ("reproduce [2/5] dataset: ...")."""
-
-    def __init__(self, stream, enabled: bool):
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.seconds: dict[str, float] = {}
-        self._start = None
-
-    def stage(self, name: str, text: str) -> None:
-        self._start = (name, time.perf_counter())
-        self.say(f"[{STAGES.index(name) + 1}/{len(STAGES)}] {name}: {text}")
-
-    def done(self, text: str = "") -> None:
-        name, start = self._start
-        self.seconds[name] = time.perf_counter() - start
-        self.say(f"      {name} done in {self.seconds[name]:.1f} s{'; ' + text if text else ''}")
-
-    def say(self, text: str) -> None:
-        if self.enabled:
-            self.stream.write(f"reproduce {text}\n")
-            self.stream.flush()
 
 
 def _labelled(table, experiment):
     """LabelledGrasps of the dataset table and the table rows they came from (same order)."""
-    import pyarrow.compute as pc
-
     from graspsim.learn import grasps_from_columns
-    from graspsim.schema import METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN
 
-    if experiment.drop_nonfinite and table.num_rows:
-        keep = np.ones(table.num_rows, dtype=bool)
-        for name in (*METRIC_NAMES, SURROGATE_COLUMN, TRUTH_COLUMN):
-            values = pc.cast(table.column(name), "float64").to_numpy(zero_copy_only=False)
-            keep &= np.isfinite(values)
-        table = table.filter(keep)
-    grasps = grasps_from_columns(table, source="dataset")
+    grasps = grasps_from_columns(table, source="dataset",
+                                 drop_nonfinite=experiment.drop_nonfinite)
+    if grasps.n_dropped:
+        table = table.take(grasps.kept_rows)
     return grasps, table
 
 
-def usable_thresholds(grasps, experiment) -> tuple[tuple[float, ...], dict[float, str]]:
-    """The energy thresholds the experiment can use on ``grasps``, and why the others cannot.
+def _fit_grid(grasps, experiment, log: StageLog):
+    """The experiment config, less the energy thresholds the data cannot support (logged)."""
+    from graspsim.learn import supported_config, usable_thresholds
 
-    :func:`graspsim.learn.run_experiment` refuses a grid in which some split's training third
-    has a single surrogate class (every grasp above, or every grasp below, the threshold). That is
-    known before any fitting, from the splits' rows; such thresholds are left out (and named in
-    the report) rather than failing the run.
-    """
-    from graspsim.learn import split_thirds, surrogate_labels
-
-    dropped = {}
-    trains = [split_thirds(grasps.n_rows, k, experiment.seed)["train"]
-              for k in range(experiment.n_splits)]
-    for threshold in experiment.energy_thresholds:
-        labels = surrogate_labels(grasps.energy, threshold)
-        below_all = int(labels.sum())
-        for k, rows in enumerate(trains):
-            y = labels[rows]
-            if y.min() == y.max():
-                dropped[threshold] = (
-                    f"{below_all} of {grasps.n_rows} grasps have energy below {threshold:g}; the "
-                    f"training third of split {k} has {'none' if y.max() == 0 else 'only those'}")
-                break
-    kept = tuple(t for t in experiment.energy_thresholds if t not in dropped)
-    return kept, dropped
-
-
-def _fit_grid(grasps, experiment, log: _Log):
-    """The experiment config, less the energy thresholds the data cannot support."""
-    from graspsim.learn import DatasetError
-
-    kept, dropped = usable_thresholds(grasps, experiment)
+    _, dropped = usable_thresholds(grasps, experiment)
     for threshold, why in dropped.items():
         log.say(f"      warning: energy threshold {threshold:g} left out: {why}")
-    if not kept:
-        raise DatasetError(
-            "no energy threshold of " + str([f"{t:g}" for t in experiment.energy_thresholds])
-            + " splits every training third into both surrogate classes ("
-            + "; ".join(dropped.values()) + "); generate more grasps")
-    if dropped:
-        experiment = experiment.replace(energy_thresholds=kept)
-    return experiment, dropped
+    return supported_config(grasps, experiment)
 
 
-def _write_figures(folder: Path, table, grasps, result, settings, log: _Log) -> dict:
+def _write_figures(folder: Path, table, grasps, result, settings: ReproduceSettings,
+                   log: StageLog) -> dict:
     from graspsim.report import figures as F
     from graspsim.report.gallery import render_rows
 
@@ -256,30 +120,25 @@ def _write_figures(folder: Path, table, grasps, result, settings, log: _Log) -> 
     return out
 
 
-def _write_tables(folder: Path, result) -> list:
-    from graspsim.learn import thesis_tables
-    from graspsim.report.thesis import comparison_4_1, comparison_a_1
+def _write_fidelity(staging: Path, table, settings: ReproduceSettings, cfg) -> dict:
+    from graspsim.report.fidelity import write_fidelity
 
-    folder.mkdir(parents=True)
-    tables = [*thesis_tables(result), comparison_4_1(result), comparison_a_1(result)]
-    for table in tables:
-        (folder / f"{table.name}.md").write_text(table.to_markdown(), encoding="utf-8")
-        (folder / f"{table.name}.csv").write_text(table.to_csv(), encoding="utf-8")
-        (folder / f"{table.name}.json").write_text(
-            json.dumps(table.to_json(), indent=2) + "\n", encoding="utf-8")
-    return tables
+    fidelity = write_fidelity(staging / "figures", table, settings.generate.shake,
+                              seed=settings.generate.dataset.seed,
+                              threshold=cfg.success_threshold)
+    write_json(staging / "fidelity.json", {"summary": fidelity["summary"],
+                                           "validation": fidelity["validation"].to_dict()})
+    return fidelity
 
 
-def _move_into_place(staging: Path, out: Path) -> None:
-    """Replace each output of ``out`` by its new version from ``staging``."""
-    old = staging / ".old"
-    old.mkdir()
-    for name in OUTPUTS:
-        if (out / name).exists():
-            os.replace(out / name, old / name)
-    for name in OUTPUTS:
-        os.replace(staging / name, out / name)
-    shutil.rmtree(staging, ignore_errors=True)
+def _write_trust(staging: Path, grasps, table, cfg) -> dict:
+    from graspsim.report.trust import trust_section
+
+    trust = trust_section(grasps, cfg, staging / "figures", table=table)
+    write_json(staging / "trust.json", {
+        "delta": trust["delta"], "results": trust["records"], "surrogates": trust["surrogates"],
+        "active": {k: trust["active"][k] for k in ("classifier", "repeats", "records", "ratios")}})
+    return trust
 
 
 @dataclasses.dataclass
@@ -303,18 +162,22 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
     when the dataset cannot support the experiment (too few grasps, a single class).
     """
     from graspsim.data import generate, read_dataset, read_manifest
-    from graspsim.learn import run_experiment, write_report
-    from graspsim.learn.tables import json_ready
+    from graspsim.learn import run_experiment
     from graspsim.objects import build, builtin_names
-    from graspsim.report.fidelity import write_fidelity
     from graspsim.report.markdown import report_markdown
+    from graspsim.report.tables import (
+        comparison_4_1,
+        comparison_a_1,
+        thesis_tables,
+        write_report,
+        write_tables,
+    )
     from graspsim.report.thesis import check_findings
-    from graspsim.report.trust import trust_section
 
     started = time.perf_counter()
     settings = load_settings(config, quick=quick, workers=workers)
     out = check_out_dir(out)
-    log = _Log(stream, progress)
+    log = StageLog(stream, progress)
     names = settings.generate.dataset.objects
     log.stage("objects", f"{len(names)} objects ({', '.join(names)})")
     for name in names:
@@ -348,65 +211,31 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
         figures = _write_figures(staging / "figures", table, grasps, result, settings, log)
         log.done()
         log.stage("fidelity", "physics validation, base rates, skewness, gallery")
-        fidelity = write_fidelity(staging / "figures", table, settings.generate.shake,
-                                  seed=settings.generate.dataset.seed,
-                                  threshold=cfg.success_threshold)
-        (staging / "fidelity.json").write_text(json.dumps(json_ready({
-            "summary": fidelity["summary"], "validation": fidelity["validation"].to_dict()}),
-            indent=2) + "\n")
+        fidelity = _write_fidelity(staging, table, settings, cfg)
         log.done(f"validation {'passed' if fidelity['validation'].passed else 'FAILED'}; base "
                  f"rate {fidelity['summary']['overall']['base_rate']:.1%}")
         log.stage("trust", "the thesis filter's promised vs delivered precision, guaranteed "
                   "filter, risk-coverage, where to test next")
-        trust = trust_section(grasps, result.config, staging / "figures", table=table)
-        (staging / "trust.json").write_text(json.dumps(json_ready(
-            {"delta": trust["delta"], "results": trust["records"],
-             "surrogates": trust["surrogates"],
-             "active": {k: trust["active"][k] for k in ("classifier", "repeats", "records",
-                                                        "ratios")}}), indent=2) + "\n")
+        trust = _write_trust(staging, grasps, table, result.config)
         log.done()
         log.stage("report", "tables, findings, report.md")
-        tables = _write_tables(staging / "tables", result)
+        tables = [*thesis_tables(result), comparison_4_1(result), comparison_a_1(result)]
+        write_tables(staging / "tables", tables)
         write_report(result, staging / "experiment")
-        (staging / "findings.json").write_text(json.dumps(
-            json_ready({"findings": [f.to_dict() for f in findings]}), indent=2) + "\n")
-        provenance = _provenance(settings, generated, manifest, result, dict(log.seconds),
-                                 dropped)
+        write_json(staging / "findings.json", {"findings": [f.to_dict() for f in findings]})
+        record = provenance(settings, generated, manifest, result, dict(log.seconds), dropped)
         text = report_markdown(table, grasps, result, findings, tables, figures, manifest,
-                               provenance, dropped, fidelity, trust)
+                               record, dropped, fidelity, trust)
         (staging / "report.md").write_text(text, encoding="utf-8")
         log.done()
-        provenance["seconds"] = dict(log.seconds)
-        provenance["seconds"]["total"] = time.perf_counter() - started
-        (staging / "reproduce.json").write_text(json.dumps(provenance, indent=2) + "\n")
-        _move_into_place(staging, out)
+        record["seconds"] = dict(log.seconds)
+        record["seconds"]["total"] = time.perf_counter() - started
+        write_json(staging / "reproduce.json", record)
+        move_into_place(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    files = sorted(p for name in OUTPUTS for p in
-                   ([out / name] if (out / name).is_file() else (out / name).rglob("*"))
-                   if p.is_file())
+    files = written_files(out)
     log.say(f"wrote {len(files)} files to {out} in {time.perf_counter() - started:.1f} s "
             f"(report: {out / 'report.md'})")
-    return ReproduceResult(out, files, findings, provenance["seconds"], grasps.n_rows, quick)
-
-
-def _provenance(settings, generated, manifest, result, seconds, dropped) -> dict:
-    from graspsim import __version__
-    from graspsim.learn.tables import json_ready
-
-    return json_ready({
-        "format": FORMAT,
-        "graspsim_version": __version__,
-        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "quick": settings.quick,
-        "config": str(settings.config_path),
-        "generate": {"config": settings.generate.to_dict(), "hash": settings.generate.hash,
-                     "new": generated.new, "resumed": generated.resumed,
-                     "complete": generated.complete, "seconds": generated.seconds,
-                     "executor": generated.executor, "counts": manifest.get("counts")},
-        "experiment": result.provenance(),
-        "energy_thresholds_left_out": {f"{t:g}": why for t, why in dropped.items()},
-        "seconds": seconds,
-        "machine": {"cpus": os.cpu_count()},
-    })
+    return ReproduceResult(out, files, findings, record["seconds"], grasps.n_rows, quick)

@@ -39,14 +39,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Settings of the thesis' tables.
-THESIS_BIN_SIZE = 30
-THESIS_ENERGY_THRESHOLD = 30.0
+from graspsim.learn.classifiers import CLASSIFIER_LABELS
+from graspsim.learn.config import (  # noqa: F401 (the thesis' settings, re-exported)
+    THESIS_BIN_SIZE,
+    THESIS_CUTOFFS,
+    THESIS_ENERGY_THRESHOLD,
+    THESIS_ENERGY_THRESHOLDS,
+    THESIS_N_SPLITS,
+)
+
+#: The thesis' dataset: 522 human-selected grasps.
 THESIS_N_GRASPS = 522
-THESIS_N_SPLITS = 100
-#: Rows of Tables 4.1 and A.1 (None: no filtering).
-THESIS_CUTOFFS: tuple[float | None, ...] = (None, 0.5, 0.6, 0.7, 0.8, 0.9)
-THESIS_CLASSIFIERS: tuple[str, ...] = ("global_gp", "global_lr", "local_lr")
+#: The classifiers of Tables 4.1 and A.1, in their column order.
+THESIS_CLASSIFIERS: tuple[str, ...] = tuple(CLASSIFIER_LABELS)
 
 #: Table 4.1: number of overall prediction points (mean over splits), binSize=30, energy=30.
 THESIS_TABLE_4_1: dict[float | None, dict[str, float]] = {
@@ -85,8 +90,6 @@ ABOUT_EQUAL = 0.02
 
 HOLDS, DOES_NOT_HOLD, UNDETERMINED = "holds", "does not hold", "undetermined"
 OUTCOMES = (HOLDS, DOES_NOT_HOLD, UNDETERMINED)
-
-_LABELS = {"global_gp": "Global GP", "global_lr": "Global LR", "local_lr": "Local LR"}
 
 
 @dataclass(frozen=True)
@@ -173,7 +176,7 @@ def filtering_raises_precision(numbers: FindingNumbers) -> Finding:
         after = float(numbers.precision[top][c])
         gain = after - before
         entry = {"unfiltered": before, "filtered": after, "gain": gain}
-        text = f"{_LABELS[c]} {_f(before)} -> {_f(after)} ("
+        text = f"{CLASSIFIER_LABELS[c]} {_f(before)} -> {_f(after)} ("
         text += _pp(gain) if _finite(gain) else "gain undefined"
         if numbers.precision_splits is not None:
             a = np.asarray(numbers.precision_splits[None][c], dtype=float)
@@ -223,7 +226,7 @@ def predicted_falls(numbers: FindingNumbers) -> Finding:
         per[c] = {"predicted": series, "never_rises": never_rises, "falls": falls,
                   "kept_fraction": series[-1] / series[0] if finite and series[0] else None}
         ok.append(never_rises and falls if finite else None)
-        parts.append(f"{_LABELS[c]} " + " -> ".join(f"{v:.1f}" for v in series))
+        parts.append(f"{CLASSIFIER_LABELS[c]} " + " -> ".join(f"{v:.1f}" for v in series))
     if any(v is None for v in ok):
         outcome = UNDETERMINED
     else:
@@ -286,7 +289,9 @@ def gp_equals_lr_above_local(numbers: FindingNumbers) -> Finding:
 def lr_faster_than_gp(numbers: FindingNumbers) -> Finding:
     """Finding 4: global LR's seconds per split are below the global GP's."""
     claim = "Logistic regression is faster than the Gaussian process"
-    thesis = "GP 1.07 s per split vs LR 0.171 s (6.3x), on 1/3 of 522 grasps"
+    gp_s, lr_s = THESIS_SECONDS_PER_SPLIT["global_gp"], THESIS_SECONDS_PER_SPLIT["global_lr"]
+    thesis = (f"GP {gp_s:g} s per split vs LR {lr_s:g} s ({gp_s / lr_s:.1f}x), on 1/3 of "
+              f"{THESIS_N_GRASPS} grasps")
     gp = numbers.seconds.get("global_gp")
     lr = numbers.seconds.get("global_lr")
     if not (_finite(gp) and _finite(lr)):
@@ -325,13 +330,17 @@ def thesis_findings() -> list[Finding]:
     return findings_from_numbers(thesis_numbers())
 
 
+def sorted_cutoffs(cutoffs) -> tuple:
+    """Precision cutoffs in the tables' order: no filtering (None) first, then ascending."""
+    return tuple(sorted(cutoffs, key=lambda k: -1.0 if k is None else k))
+
+
 def result_numbers(result, bin_size: int | None = None,
                    energy_threshold: float | None = None) -> FindingNumbers:
     """:class:`FindingNumbers` of an :class:`~graspsim.learn.ExperimentResult` at one setting
     (default: the config's table setting, the thesis' 30 / 30 when in the grid)."""
     cfg = result.config
-    bin_size = cfg.table_bin_size if bin_size is None else bin_size
-    energy_threshold = cfg.table_energy_threshold if energy_threshold is None else energy_threshold
+    bin_size, energy_threshold = result.table_setting(bin_size, energy_threshold)
     precision, predicted, splits = {}, {}, {}
     for cutoff in cfg.precision_cutoffs:
         precision[cutoff], predicted[cutoff], splits[cutoff] = {}, {}, {}
@@ -342,7 +351,7 @@ def result_numbers(result, bin_size: int | None = None,
             precision[cutoff][c] = float(np.nanmean(p)) if np.isfinite(p).any() else float("nan")
             predicted[cutoff][c] = float(np.mean(m["predicted"]))
     seconds = {c: result.seconds_per_split(c, energy_threshold) for c in cfg.classifiers}
-    cutoffs = tuple(sorted(cfg.precision_cutoffs, key=lambda k: -1.0 if k is None else k))
+    cutoffs = sorted_cutoffs(cfg.precision_cutoffs)
     return FindingNumbers(precision=precision, predicted=predicted, seconds=seconds,
                           precision_splits=splits, cutoffs=cutoffs)
 
@@ -351,104 +360,3 @@ def check_findings(result, bin_size: int | None = None,
                    energy_threshold: float | None = None) -> list[Finding]:
     """Every finding, checked on an experiment's result at one setting."""
     return findings_from_numbers(result_numbers(result, bin_size, energy_threshold))
-
-
-# -- our tables beside the thesis' -----------------------------------------------------------------
-
-
-def _nan(value) -> float:
-    return float("nan") if value is None else float(value)
-
-
-def _cell(value: float, digits: int) -> str:
-    return f"{value:.{digits}f}" if _finite(value) else "—"
-
-
-def _row_name(cutoff, prefix: str = "") -> str:
-    return "No filtering" if cutoff is None else f"{prefix}{cutoff:g}"
-
-
-def comparison_4_1(result, bin_size: int | None = None, energy_threshold: float | None = None):
-    """Table 4.1, ours beside the thesis': mean predicted test points and their share of the
-    test third (the thesis' test third is 172 of 522 grasps). Returns a
-    :class:`graspsim.learn.ThesisTable` named ``table_4_1_vs_thesis``."""
-    from graspsim.learn.tables import ThesisTable
-
-    numbers = result_numbers(result, bin_size, energy_threshold)
-    cfg = result.config
-    bin_size = cfg.table_bin_size if bin_size is None else bin_size
-    energy_threshold = cfg.table_energy_threshold if energy_threshold is None else energy_threshold
-    classifiers = [c for c in cfg.classifiers]
-    n_test = float(np.mean([result.split_metrics(classifiers[0], bin_size, energy_threshold,
-                                                 None)["predicted"]]))
-    thesis_test = THESIS_TABLE_4_1[None]["global_gp"]
-    header = ["Precision threshold"]
-    for c in classifiers:
-        header += [f"{_LABELS[c]} ours", f"{_LABELS[c]} thesis"]
-    md, rows = [], []
-    for cutoff in numbers.cutoffs:
-        cells, row = [_row_name(cutoff)], {"precision_threshold": cutoff}
-        theirs = THESIS_TABLE_4_1.get(cutoff, {})
-        for c in classifiers:
-            ours = numbers.predicted[cutoff][c]
-            thesis = _nan(theirs.get(c))
-            cells.append(f"{_cell(ours, 2)} ({ours / n_test:.0%})" if n_test else _cell(ours, 2))
-            cells.append(f"{_cell(thesis, 2)} ({thesis / thesis_test:.0%})"
-                         if _finite(thesis) else "—")
-            row[f"{c}_ours"] = ours
-            row[f"{c}_ours_fraction"] = ours / n_test if n_test else float("nan")
-            row[f"{c}_thesis"] = thesis
-            row[f"{c}_thesis_fraction"] = thesis / thesis_test if _finite(thesis) else float("nan")
-        md.append(tuple(cells))
-        rows.append(row)
-    return ThesisTable(
-        name="table_4_1_vs_thesis",
-        caption=(f"Table 4.1, ours beside the thesis': mean number of predicted test points "
-                 f"(share of the test third: ours {n_test:.0f}, thesis 172). Ours: binSize="
-                 f"{bin_size:g}, energy={energy_threshold:g}, {cfg.n_splits} splits of "
-                 f"{result.n_rows} grasps; thesis: binSize=30, energy=30, 100 splits of 522."),
-        header=tuple(header), markdown_rows=tuple(md), rows=tuple(rows),
-        settings={"bin_size": bin_size, "energy_threshold": energy_threshold},
-    )
-
-
-def comparison_a_1(result, bin_size: int | None = None, energy_threshold: float | None = None):
-    """Table A.1, ours beside the thesis': mean precision / recall at the prediction cutoff.
-    Returns a :class:`graspsim.learn.ThesisTable` named ``table_a_1_vs_thesis``."""
-    from graspsim.learn.tables import ThesisTable
-
-    cfg = result.config
-    bin_size = cfg.table_bin_size if bin_size is None else bin_size
-    energy_threshold = cfg.table_energy_threshold if energy_threshold is None else energy_threshold
-    cutoffs = sorted(cfg.precision_cutoffs, key=lambda k: -1.0 if k is None else k)
-    header = [""]
-    for c in cfg.classifiers:
-        header += [f"{_LABELS[c]} ours", f"{_LABELS[c]} thesis"]
-    md, rows = [], []
-    for cutoff in cutoffs:
-        cells, row = [_row_name(cutoff, "Conf=")], {"precision_threshold": cutoff}
-        theirs = THESIS_TABLE_A_1.get(cutoff, {})
-        for c in cfg.classifiers:
-            m = result.split_metrics(c, bin_size, energy_threshold, cutoff)
-            p = np.asarray(m["precision"], dtype=float)
-            r = np.asarray(m["recall"], dtype=float)
-            precision = float(np.nanmean(p)) if np.isfinite(p).any() else float("nan")
-            recall = float(np.nanmean(r)) if np.isfinite(r).any() else float("nan")
-            tp, tr = theirs.get(c, (None, None))
-            cells.append(f"{_cell(precision, 4)} / {_cell(recall, 4)}")
-            cells.append(f"{_cell(_nan(tp), 4)} / {_cell(_nan(tr), 4)}" if tp is not None
-                         else "—")
-            row.update({f"{c}_precision_ours": precision, f"{c}_recall_ours": recall,
-                        f"{c}_precision_thesis": _nan(tp), f"{c}_recall_thesis": _nan(tr),
-                        f"{c}_precision_undefined_splits": int((~np.isfinite(p)).sum())})
-        md.append(tuple(cells))
-        rows.append(row)
-    return ThesisTable(
-        name="table_a_1_vs_thesis",
-        caption=(f"Table A.1, ours beside the thesis': precision / recall at the prediction "
-                 f"cutoff {cfg.prediction_cutoff:g} (mean over the splits where defined). Ours: "
-                 f"binSize={bin_size:g}, energy={energy_threshold:g}, {cfg.n_splits} splits of "
-                 f"{result.n_rows} grasps; thesis: binSize=30, energy=30, 100 splits of 522."),
-        header=tuple(header), markdown_rows=tuple(md), rows=tuple(rows),
-        settings={"bin_size": bin_size, "energy_threshold": energy_threshold},
-    )

@@ -94,14 +94,14 @@ def surrogate_map_figure(table, maps: dict, success_threshold: float, stem: Path
     import pyarrow.compute as pc
 
     from graspsim.report.figures import DisplayPlane
-    from graspsim.schema import METRIC_NAMES, TRUTH_COLUMN
+    from graspsim.schema import METRIC_NAMES, TRUTH_COLUMN, held
 
     def column(name):
         return pc.cast(table.column(name), "float64").to_numpy(zero_copy_only=False)
 
     features = np.column_stack([column(name) for name in METRIC_NAMES])
     pcs = DisplayPlane.fit(features).project(features)
-    truth = column(TRUTH_COLUMN) >= success_threshold
+    truth = held(column(TRUTH_COLUMN), success_threshold)
     names = list(maps)
     shares = {}  # NaN where a grasp was never a test point, or the surrogate never fitted
     for name in names:

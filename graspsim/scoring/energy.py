@@ -30,6 +30,9 @@ Every function broadcasts over leading "state" axes: contacts are ``(..., k)`` (
 ``(n, 19)`` for n hand states of GraspIt!'s 19 Barrett contacts) and the energy is ``(...)``.
 The contact energy is fully vectorised; the potential-quality energy needs one qhull call per
 state that has at least three counting contacts, so it loops over those states only.
+Batched scoring of hand states (the virtual contacts' kinematics, the distance query, then
+``contact_energy``, ``potential_quality_energy`` or ``guided_potential_quality_energy`` on
+``(n, k)`` arrays) is ``graspsim.scoring.batch.batch_energies``.
 """
 
 from __future__ import annotations
@@ -163,7 +166,7 @@ def _potential_quality_one(cones: np.ndarray, sf: np.ndarray) -> float:
     live = sf > 0.0
     generators = l1_wrench_space(cones[live] * sf[live, None, None])
     quality = wrench_space_quality(generators)
-    return -quality.epsilon if quality.force_closure else PQ_NO_FORCE_CLOSURE
+    return -quality.gws_epsilon if quality.force_closure else PQ_NO_FORCE_CLOSURE
 
 
 def potential_quality_energy(
@@ -249,7 +252,7 @@ def autograsp_quality_energy(
     """
     quality = grasp_quality(points, normals, mu, center_of_mass, r_max)
     return -(AUTOGRASP_VOLUME_WEIGHT * quality.volume
-             + AUTOGRASP_EPSILON_WEIGHT * max(quality.epsilon, 0.0))
+             + AUTOGRASP_EPSILON_WEIGHT * max(quality.gws_epsilon, 0.0))
 
 
 def grasp_energies(
@@ -283,11 +286,3 @@ def grasp_energies(
         ),
     }
     return {name: values[name] for name in ENERGY_NAMES}
-
-
-# ---------------------------------------------------------------------------------------------
-# Batched scoring of hand states (forward kinematics of the virtual contacts + the distance
-# query + the energies above) belongs here, added by the hand/simulator integration of issue 5.
-# The array-level entry points it should call: contact_energy, potential_quality_energy and
-# guided_potential_quality_energy on (n, k) / (n, k, 3) arrays.
-# ---------------------------------------------------------------------------------------------

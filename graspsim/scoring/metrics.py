@@ -23,12 +23,11 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from graspsim.assets.barrett import DISTAL_LIMIT, PROXIMAL_LIMIT, SPREAD_LIMIT
 from graspsim.schema import METRIC_NAMES
 
-#: Joint ranges of the Barrett hand (radians), reference/barrett-hand.md.
-SPREAD_RANGE: tuple[float, float] = (0.0, float(np.pi))
-PROXIMAL_RANGE: tuple[float, float] = (0.0, 2.44)
-DISTAL_RANGE: tuple[float, float] = (0.0, 0.84)
+#: Joint ranges of the Barrett hand (radians): :mod:`graspsim.assets.barrett`'s limits.
+SPREAD_RANGE, PROXIMAL_RANGE, DISTAL_RANGE = SPREAD_LIMIT, PROXIMAL_LIMIT, DISTAL_LIMIT
 
 #: m^3 -> cm^3.
 CM3_PER_M3 = 1e6
@@ -292,19 +291,19 @@ def skewness(approach: np.ndarray, principal_axis: np.ndarray) -> np.ndarray | f
     return _scalar(np.degrees(np.arccos(cos)))
 
 
-def epsilon_metric(epsilon: np.ndarray | float) -> np.ndarray | float:
+def epsilon_metric(gws_epsilon: np.ndarray | float) -> np.ndarray | float:
     """Metric 10, grasp wrench epsilon (larger = better), dimensionless, range [0, 1] in practice.
 
-    ``max(epsilon, 0)`` of the Ferrari-Canny L1 epsilon of the 6-D wrench space of the real
-    contacts (torque scaled by r_max; ``graspsim.scoring.quality.grasp_quality``). No force
-    closure (epsilon = -1, including no contacts at all) exports as 0. The formal bound is the
+    ``max(gws_epsilon, 0)`` of the raw Ferrari-Canny L1 epsilon of the 6-D wrench space of the
+    real contacts (torque scaled by r_max; ``graspsim.scoring.quality.grasp_quality``). No force
+    closure (gws_epsilon = -1, including no contacts at all) exports as 0. The formal bound is the
     largest generator norm, sqrt(1 + mu^2) sqrt(1 + (|r| / r_max)^2); grasps seen with mu <= 1
     stay below 1, the thesis' range.
 
-    epsilon : (...) float, from ``WrenchSpaceQuality.epsilon``.
+    gws_epsilon : (...) float, from ``WrenchSpaceQuality.gws_epsilon``.
     Returns (...) float, dimensionless.
     """
-    return _scalar(np.maximum(np.asarray(epsilon, dtype=float), 0.0))
+    return _scalar(np.maximum(np.asarray(gws_epsilon, dtype=float), 0.0))
 
 
 def wrench_volume_metric(volume: np.ndarray | float) -> np.ndarray | float:
@@ -331,7 +330,7 @@ def grasp_metrics(
     proximal: np.ndarray,
     distal: np.ndarray,
     *,
-    epsilon: float,
+    gws_epsilon: float,
     wrench_volume: float,
     enclosed_fraction: float,
     spread_range: tuple[float, float] = SPREAD_RANGE,
@@ -344,8 +343,8 @@ def grasp_metrics(
     approach : (3,) float, palm normal. center_of_mass : (3,) float, metres.
     axes : (3, 3) float, rows e1 e2 e3. extents : (3,) float, metres.
     spread : float, radians. proximal, distal : (3,) float, radians.
-    epsilon, wrench_volume : float, the 6-D L1 ``WrenchSpaceQuality`` of the real contacts
-        (epsilon -1 / volume 0 without force closure).
+    gws_epsilon, wrench_volume : float, the 6-D L1 ``WrenchSpaceQuality`` of the real contacts
+        (gws_epsilon -1 / volume 0 without force closure; the metric ``epsilon`` is clipped).
     enclosed_fraction : float, metric 8 from ``volume_enclosed()`` (the caller has the hand's
         link points).
     Returns dict name -> float, every value finite; non-finite inputs raise ValueError.
@@ -362,7 +361,7 @@ def grasp_metrics(
                                                          extents),
         "volume_enclosed": float(np.clip(enclosed_fraction, 0.0, 1.0)),
         "skewness": skewness(approach, e1),
-        "epsilon": epsilon_metric(epsilon),
+        "epsilon": epsilon_metric(gws_epsilon),
         "wrench_volume": wrench_volume_metric(wrench_volume),
     }
     metrics = {name: float(values[name]) for name in METRIC_NAMES}

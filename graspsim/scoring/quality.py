@@ -23,7 +23,7 @@ Conventions (graspsim's, where GraspIt! is silent or differs):
   normalised here. A zero-length normal is a caller bug and raises ``ValueError``.
 - No force closure -- the origin not strictly inside the hull (distance <= ``FORCE_CLOSURE_TOL``
   times the wrench scale), fewer than ``dim + 1`` wrenches, a hull of lower dimension (collinear,
-  coplanar, duplicate contacts), or any qhull failure -- gives ``epsilon = -1`` and
+  coplanar, duplicate contacts), or any qhull failure -- gives ``gws_epsilon = -1`` and
   ``volume = 0``. (GraspIt! keeps the hull volume of a non-force-closure grasp; graspsim reports 0
   so that "volume" always means "volume of a grasp that holds".) No qhull error escapes.
 - qhull runs with joggle (``QJ``), as the brief for GraspIt! states; joggle is deterministic.
@@ -52,18 +52,19 @@ Norm = Literal["L1", "Linf"]
 class WrenchSpaceQuality(NamedTuple):
     """Ferrari-Canny quality of one grasp wrench space.
 
-    epsilon : float, dimensionless. Radius of the largest origin-centred ball inside the GWS;
-        ``-1`` without force closure.
+    gws_epsilon : float, dimensionless, the raw Ferrari-Canny epsilon: radius of the largest
+        origin-centred ball inside the GWS; ``-1`` without force closure. (The thesis' metric
+        ``epsilon`` is ``max(gws_epsilon, 0)``, ``graspsim.scoring.metrics.epsilon_metric``.)
     volume : float, dimensionless. Hull volume (3-D or 6-D); ``0`` without force closure.
     """
 
-    epsilon: float
+    gws_epsilon: float
     volume: float
 
     @property
     def force_closure(self) -> bool:
         """True when the origin is strictly inside the grasp wrench space."""
-        return self.epsilon > 0.0
+        return self.gws_epsilon > 0.0
 
 
 NO_FORCE_CLOSURE = WrenchSpaceQuality(NO_FORCE_CLOSURE_EPSILON, 0.0)
@@ -250,7 +251,7 @@ def wrench_space_quality(generators: np.ndarray) -> WrenchSpaceQuality:
     ``NO_FORCE_CLOSURE``.
 
     generators : (m, d) float, dimensionless, d >= 2.
-    Returns WrenchSpaceQuality(epsilon, volume).
+    Returns WrenchSpaceQuality(gws_epsilon, volume).
     """
     w = np.asarray(generators, dtype=float)
     if w.ndim != 2 or w.shape[1] < 2:
@@ -275,10 +276,10 @@ def wrench_space_quality(generators: np.ndarray) -> WrenchSpaceQuality:
     except (QhullError, ValueError):
         return NO_FORCE_CLOSURE
     # qhull's facet equations: unit normal . x + offset <= 0 inside; origin's distance = -offset.
-    epsilon = float(-np.max(hull.equations[:, -1]))
-    if not epsilon > FORCE_CLOSURE_TOL * wrench_scale:
+    gws_epsilon = float(-np.max(hull.equations[:, -1]))
+    if not gws_epsilon > FORCE_CLOSURE_TOL * wrench_scale:
         return NO_FORCE_CLOSURE
-    return WrenchSpaceQuality(epsilon, float(hull.volume))
+    return WrenchSpaceQuality(gws_epsilon, float(hull.volume))
 
 
 def grasp_wrench_space(
@@ -319,29 +320,18 @@ def grasp_wrench_space(
     raise ValueError(f"norm must be 'L1' or 'Linf', got {norm!r}")
 
 
-def grasp_quality(
-    points: np.ndarray,
-    normals: np.ndarray,
-    mu: float | np.ndarray,
-    center_of_mass: np.ndarray | None = None,
-    r_max: float | None = None,
-    *,
-    norm: Norm = "L1",
-    force_only: bool = False,
-    scale: np.ndarray | None = None,
-    n_edges: int = FRICTION_CONE_EDGES,
-) -> WrenchSpaceQuality:
+def grasp_quality(points: np.ndarray, normals: np.ndarray, mu: float | np.ndarray,
+                  center_of_mass: np.ndarray | None = None, r_max: float | None = None,
+                  **options) -> WrenchSpaceQuality:
     """Epsilon and volume of a grasp's wrench space (``grasp_wrench_space`` + qhull).
 
-    Arguments as ``grasp_wrench_space``. Returns WrenchSpaceQuality(epsilon, volume):
-    epsilon in (0, max generator norm] with force closure, else -1; volume >= 0, 0 without force
-    closure. Zero, one or two contacts, collinear or coplanar contacts, and duplicates give
+    Arguments as ``grasp_wrench_space``, its keyword-only ones (``norm``, ``force_only``,
+    ``scale``, ``n_edges``) included. Returns WrenchSpaceQuality(gws_epsilon, volume):
+    gws_epsilon in (0, max generator norm] with force closure, else -1; volume >= 0, 0 without
+    force closure. Zero, one or two contacts, collinear or coplanar contacts, and duplicates give
     ``NO_FORCE_CLOSURE`` where they cannot hold, never an exception.
     """
-    generators = grasp_wrench_space(
-        points, normals, mu, center_of_mass, r_max,
-        norm=norm, force_only=force_only, scale=scale, n_edges=n_edges,
-    )
+    generators = grasp_wrench_space(points, normals, mu, center_of_mass, r_max, **options)
     if generators.shape[0] == 0:
         return NO_FORCE_CLOSURE
     return wrench_space_quality(generators)

@@ -7,9 +7,9 @@ Energies (``graspsim.schema.ENERGY_NAMES``), in the object's frame:
     the closed configuration's 19 virtual contacts (numpy kinematics with the palm pose
     ``inv(object_pose) @ palm_pose``) against the object's surface (``SurfaceDistance``) give
     ``contact``, ``potential_quality`` and ``guided_potential_quality``; ``autograsp_quality``
-    uses the same GWS as epsilon and volume below. The single path for these three is
+    uses the same GWS as gws_epsilon and volume below. The single path for these three is
     ``graspsim.scoring.batch``, so they equal the batched energies of the same configuration.
-Epsilon and volume:
+gws_epsilon and volume (the raw Ferrari-Canny epsilon and the hull volume):
     the 6-D L1 grasp wrench space of the *real* MuJoCo contacts (points and the inward normals
     along which the hand pushes), mu = the object's ``graspit_mu`` (GraspIt!'s table, the
     Barrett's links against the object's material), torque scaled by the object's ``r_max``,
@@ -27,7 +27,8 @@ The eleven metrics (``graspsim.schema.METRIC_NAMES``; formulas in ``graspsim.sco
       mesh, seeded with ``ENCLOSED_SEED``, the same for every grasp of an object) inside the
       convex hull of the corners of the hand's 11 collision geoms (boxes: 8 corners; the palm
       cylinder: 16 points on each rim);
-    - epsilon and wrench volume: as above, no force closure exporting as 0.
+    - epsilon and wrench volume: gws_epsilon and volume as above, no force closure exporting
+      as 0 (``epsilon = max(gws_epsilon, 0)``).
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ class GraspScore:
 
     energies : dict ENERGY_NAMES -> float (contact in mm; potential_quality -epsilon or +1;
         guided_potential_quality either; autograsp_quality <= 0).
-    epsilon : float, 6-D L1 epsilon of the real contacts, -1 without force closure.
+    gws_epsilon : float, the raw 6-D L1 epsilon of the real contacts, -1 without force closure
+        (the dataset column ``gws_epsilon``; the metric ``epsilon`` is ``max(gws_epsilon, 0)``).
     volume : float, 6-D volume of that GWS, 0 without force closure.
     metrics : dict METRIC_NAMES -> float, in that order.
     contact_distances_mm : (19,) float, mm, each virtual contact's distance to the surface.
@@ -76,7 +78,7 @@ class GraspScore:
     """
 
     energies: dict
-    epsilon: float
+    gws_epsilon: float
     volume: float
     metrics: dict
     contact_distances_mm: np.ndarray
@@ -86,12 +88,12 @@ class GraspScore:
     closed: object
 
     def to_dict(self) -> dict:
-        """JSON-ready: energies, epsilon, volume, metrics, and the diagnostics."""
+        """JSON-ready: energies, gws_epsilon, volume, metrics, and the diagnostics."""
         return {
             "object": self.closed.object,
             "grasp": self.closed.grasp.to_dict(),
             "energies": dict(self.energies),
-            "epsilon": self.epsilon,
+            "gws_epsilon": self.gws_epsilon,
             "volume": self.volume,
             # a metric that does not apply to the hand (NaN) is missing: JSON null
             "metrics": {k: (None if v != v else v) for k, v in self.metrics.items()},
@@ -219,12 +221,12 @@ def score_closed(closed, kinematics: HandKinematics | None = None) -> GraspScore
     metrics = grasp_metrics(
         tips, palm[:3, 3], palm[:3, 2], com, obj.principal_axes @ rot.T,
         obj.principal_extents, closed.spread, closed.proximal, closed.distal,
-        epsilon=quality.epsilon, wrench_volume=quality.volume,
+        gws_epsilon=quality.gws_epsilon, wrench_volume=quality.volume,
         enclosed_fraction=volume_enclosed(object_points, hand_points),
     )
     return GraspScore(
         energies={name: float(energies[name]) for name in ENERGY_NAMES},
-        epsilon=float(quality.epsilon), volume=float(quality.volume),
+        gws_epsilon=float(quality.gws_epsilon), volume=float(quality.volume),
         metrics={name: metrics[name] for name in METRIC_NAMES},
         contact_distances_mm=state.distance[0] * 1000.0, contacts_inside=state.inside[0],
         n_contacts=len(points), fingertip_points=tips, closed=closed,

@@ -203,13 +203,13 @@ def _score(closed, hand, data, hull: np.ndarray, fingers, joint_metrics: dict):
         "volume_enclosed": float(np.clip(volume_enclosed(interior_points(obj) @ rot.T + trans,
                                                          hull), 0.0, 1.0)),
         "skewness": float(skewness(approach, axes[0])),
-        "epsilon": float(epsilon_metric(quality.epsilon)),
+        "epsilon": float(epsilon_metric(quality.gws_epsilon)),
         "wrench_volume": float(wrench_volume_metric(quality.volume)),
     }
     metrics = {name: values.get(name, float("nan")) for name in METRIC_NAMES}
     return GraspScore(
         energies={name: float(energies[name]) for name in ENERGY_NAMES},
-        epsilon=float(quality.epsilon), volume=float(quality.volume), metrics=metrics,
+        gws_epsilon=float(quality.gws_epsilon), volume=float(quality.volume), metrics=metrics,
         contact_distances_mm=query.distance[0] * 1000.0, contacts_inside=query.inside[0],
         n_contacts=len(points), fingertip_points=p, closed=closed,
     )

@@ -11,6 +11,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from graspsim.sim.contacts import hand_contacts
 from graspsim.sim.grasp import Grasp
 
 
@@ -43,6 +44,7 @@ class ClosedGrasp:
 
     @property
     def object(self) -> str:
+        """The grasped object's name."""
         return self.grasp.object
 
     def to_object_frame(self, points: np.ndarray) -> np.ndarray:
@@ -51,6 +53,7 @@ class ClosedGrasp:
         return np.asarray(points) @ inv[:3, :3].T + inv[:3, 3]
 
     def to_dict(self) -> dict:
+        """Plain values, JSON-ready (one dict per contact)."""
         return {
             "grasp": self.grasp.to_dict(),
             "palm_pose": self.palm_pose.tolist(),
@@ -69,31 +72,23 @@ class ClosedGrasp:
         }
 
 
-def closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
-                 grasp: Grasp) -> ClosedGrasp:
+def read_closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
+                      grasp: Grasp) -> ClosedGrasp:
     """Read the closed grasp from ``data`` (after mj_forward) of a shake scene's model copy."""
-    hand_geoms = set(int(g) for g in hand.geom_ids)
     obj_geoms = set(int(g) for g in scene.object_geoms)
     points, normals, forces, links, table = [], [], [], [], set()
     wrench = np.zeros(6)
     prefix = hand.prefix
-    for i in range(data.ncon):
-        c = data.contact[i]
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        if (g1 in scene.support_geoms or g2 in scene.support_geoms) and (
-                g1 in hand_geoms or g2 in hand_geoms):
-            hg = g1 if g1 in hand_geoms else g2
+    contact = data.contact
+    for i, hg, other, sign in hand_contacts(data, set(int(g) for g in hand.geom_ids)):
+        if other in scene.support_geoms:
             table.add(model.body(int(model.geom_bodyid[hg])).name[len(prefix):])
             continue
-        if g1 in hand_geoms and g2 in obj_geoms:
-            sign, hg = 1.0, g1
-        elif g2 in hand_geoms and g1 in obj_geoms:
-            sign, hg = -1.0, g2
-        else:
+        if other not in obj_geoms:
             continue
         mujoco.mj_contactForce(model, data, i, wrench)
-        points.append(c.pos.copy())
-        normals.append(sign * c.frame[:3].copy())
+        points.append(contact.pos[i].copy())
+        normals.append(sign * contact.frame[i, :3].copy())
         forces.append(float(wrench[0]))
         body = model.body(int(model.geom_bodyid[hg])).name
         links.append(body[len(prefix):])

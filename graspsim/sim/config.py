@@ -1,11 +1,13 @@
-"""Every parameter of a grasp-and-shake trial, in one place, with its default and its reason."""
+"""Every parameter of a grasp-and-shake trial and of the grasp sampler, in one place, with its
+default and its reason: :class:`ShakeConfig` (``[shake]``), :class:`SamplerConfig` (``[sampler]``).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
 
-from graspsim.errors import ConfigError, refuse_unknown_keys
+from graspsim.errors import ConfigError, check_field_types, refuse_unknown_keys
 from graspsim.sim.scene import SceneSettings
 
 
@@ -113,7 +115,7 @@ class ShakeConfig:
         (``scene`` keys one by one)."""
         data = dict(data)
         name = data.pop("preset", None)
-        refuse_unknown_keys(data, cls, "shake")
+        refuse_unknown_keys(data, cls, "shake setting(s)")
         if name is not None:
             base = preset_values(name)
             scene = {**base.get("scene", {}), **data.get("scene", {})} \
@@ -123,7 +125,7 @@ class ShakeConfig:
             scene = data["scene"]
             if not isinstance(scene, dict):
                 raise ConfigError("scene must be a table of scene settings ([shake.scene])")
-            refuse_unknown_keys(scene, SceneSettings, "scene")
+            refuse_unknown_keys(scene, SceneSettings, "scene setting(s)")
             data["scene"] = SceneSettings(**scene)
         return cls(**data)
 
@@ -179,3 +181,157 @@ def preset_trials(name: str) -> int:
     """Trials per grasp the preset is meant for."""
     preset_values(name)
     return int(PRESETS[name]["trials"])
+
+
+#: The grasp sampler's strategies (:mod:`graspsim.sim.sampling`).
+STRATEGIES = ("plausible", "broad")
+#: The spread presets' TOML keys (``[sampler]``) -> :class:`SamplerConfig` attributes. The TOML
+#: keys are what :meth:`SamplerConfig.to_dict` writes, so that the config hash of every dataset
+#: made before the attributes were renamed stays the same; TOML takes the attribute names too.
+SPREAD_PRESET_KEYS = {"preshapes": "spreads", "wrap_preshapes": "wrap_spreads",
+                      "end_preshapes": "end_spreads"}
+
+
+@dataclasses.dataclass(frozen=True)
+class SamplerConfig:
+    """Parameters of the grasp sampler (angles in degrees, lengths in metres).
+
+    strategy : "plausible" (grasps as a person picks them, :mod:`graspsim.sim.plausible`) or
+        "broad" (the earlier sampler: approach directions over the whole upper view sphere).
+
+    Both strategies: ``min_elevation`` / ``max_elevation`` (approach directions, 0 horizontal,
+    90 straight down; never from below the support), ``roll_jitter``, ``spread_jitter``,
+    ``aim_jitter`` (of the mean cross-section), ``curl_range`` (the pre-shape, each finger's
+    pre-curl, of fingertip-led candidates, rad), ``standoff`` (stop short of first contact),
+    ``min_fingers`` (fingers that must touch after closing), ``max_attempts``.
+
+    Broad only: ``curl_probability`` (share of pre-shaped candidates), ``axis_offset`` (aim
+    along e1, fraction of its length), ``aligned_roll`` (share of
+    candidates with the fingers curling around e1), ``spreads`` (spread presets, deg, with
+    their probabilities; the rest uniform up to the largest).
+
+    Plausible only (the reasons are in :mod:`graspsim.sim.plausible`): ``wrap_probability``
+    (share of approaches perpendicular to e1), ``power_probability`` (share of power grasps:
+    open fingers, the palm within ``max_palm_gap`` m of the object after closing; the others are
+    precision grasps pre-curled within ``curl_range``), ``max_end_aspect`` (objects at least
+    this elongated are only wrapped), ``flat_thickness`` (thinner objects are approached onto
+    their broad face only, m), ``approach_jitter`` (deg off the principal axis), ``min_width`` /
+    ``max_width`` (the object's extent along the closing line that the hand spans),
+    ``around_probability`` (a wrap closes around the long axis when it can), ``centre_offset``
+    (aim along the free axis, fraction of the extent), ``wrap_spreads`` / ``end_spreads``
+    (spread presets of wraps and end grasps), ``require_antipodal`` (two real contacts on
+    different links face each other within the friction cone), ``max_centre_offset`` (the
+    contacts' centroid from the centre of mass along e1, fraction of its length).
+
+    The spread presets' TOML keys are ``preshapes``, ``wrap_preshapes`` and ``end_preshapes``
+    (:data:`SPREAD_PRESET_KEYS`; the attribute names are accepted too): :meth:`to_dict` keeps
+    them, and with them every earlier dataset's config hash.
+    """
+
+    strategy: str = "plausible"
+    min_elevation: float = 0.0
+    max_elevation: float = 90.0
+    axis_offset: float = 0.3
+    aim_jitter: float = 0.1
+    aligned_roll: float = 0.5
+    roll_jitter: float = 15.0
+    spreads: tuple[tuple[float, float], ...] = ((0.0, 0.35), (60.0, 0.3), (90.0, 0.15))
+    spread_jitter: float = 5.0
+    curl_probability: float = 0.4
+    curl_range: tuple[float, float] = (0.3, 1.2)
+    standoff: float = 0.005
+    min_fingers: int = 2
+    max_attempts: int = 3000
+    wrap_probability: float = 0.75
+    power_probability: float = 0.6
+    max_palm_gap: float = 0.02
+    max_end_aspect: float = 1.6
+    flat_thickness: float = 0.03
+    approach_jitter: float = 10.0
+    min_width: float = 0.015
+    max_width: float = 0.2
+    around_probability: float = 0.8
+    centre_offset: float = 0.15
+    wrap_spreads: tuple[tuple[float, float], ...] = ((0.0, 0.6), (60.0, 0.3))
+    end_spreads: tuple[tuple[float, float], ...] = ((60.0, 0.6), (0.0, 0.3))
+    require_antipodal: bool = True
+    max_centre_offset: float = 0.25
+
+    def __post_init__(self):
+        check_field_types(self, "[sampler]")
+        negative = [f.name for f in dataclasses.fields(self)
+                    if isinstance(f.default, float) and getattr(self, f.name) < 0]
+        if negative:
+            raise ConfigError(f"[sampler] {negative[0]}: must be >= 0, got "
+                              f"{getattr(self, negative[0])!r}")
+        if self.strategy not in STRATEGIES:
+            raise ConfigError(f"sampler strategy must be one of {list(STRATEGIES)}, got "
+                              f"{self.strategy!r}")
+        for key, attribute in SPREAD_PRESET_KEYS.items():
+            presets = getattr(self, attribute)
+            total = sum(p for _, p in presets)
+            if not 0 <= total <= 1 or any(not 0 <= s <= 180 for s, _ in presets):
+                raise ConfigError(f"sampler {key} ({attribute}) must be [spread deg 0..180, "
+                                  "probability] pairs whose probabilities sum to at most 1")
+        for key in ("wrap_probability", "around_probability", "power_probability"):
+            if not 0 <= getattr(self, key) <= 1:
+                raise ConfigError(f"sampler {key} must lie in 0..1")
+        if not 0 < self.min_width <= self.max_width:
+            raise ConfigError("sampler widths must satisfy 0 < min_width <= max_width (m)")
+        if self.max_end_aspect < 1 or self.flat_thickness < 0:
+            raise ConfigError("sampler max_end_aspect must be >= 1 and flat_thickness >= 0")
+        if self.centre_offset < 0 or self.max_centre_offset <= 0 or self.approach_jitter < 0:
+            raise ConfigError("sampler centre_offset and approach_jitter must be >= 0 and "
+                              "max_centre_offset > 0")
+        if not 0 <= self.min_elevation <= self.max_elevation <= 90:
+            raise ConfigError("sampler elevations must satisfy 0 <= min_elevation <= "
+                              "max_elevation <= 90 (approaching from below the table is not "
+                              "possible)")
+        if not (0 <= self.curl_probability <= 1
+                and 0 <= self.curl_range[0] <= self.curl_range[1] <= 2.4):
+            raise ConfigError("sampler curl_probability must lie in 0..1 and curl_range be "
+                              "[low, high] rad within 0..2.4")
+        if self.max_attempts < 1 or not 1 <= self.min_fingers <= 3:
+            raise ConfigError("sampler max_attempts must be >= 1 and min_fingers 1..3")
+
+    @staticmethod
+    def attribute_keys(data: dict) -> dict:
+        """``[sampler]`` values with the spread presets' TOML keys (:data:`SPREAD_PRESET_KEYS`)
+        renamed to the attributes; ConfigError when a table gives both names of one setting."""
+        both = [key for key, attribute in SPREAD_PRESET_KEYS.items()
+                if key in data and attribute in data]
+        if both:
+            raise ConfigError(f"sampler {both[0]} and {SPREAD_PRESET_KEYS[both[0]]} are one "
+                              "setting: give one of them")
+        return {SPREAD_PRESET_KEYS.get(k, k): v for k, v in data.items()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SamplerConfig:
+        """A config from ``[sampler]`` values (TOML/JSON; :meth:`to_dict`'s output); unknown
+        keys are refused by name."""
+        refuse_unknown_keys(data, {f.name for f in dataclasses.fields(cls)}
+                            | set(SPREAD_PRESET_KEYS), "sampler setting(s)")
+        data = cls.attribute_keys(data)
+        if "curl_range" in data:
+            data["curl_range"] = tuple(float(v) for v in data["curl_range"])
+        for key, attribute in SPREAD_PRESET_KEYS.items():
+            if attribute in data:
+                try:
+                    data[attribute] = tuple((float(s), float(p)) for s, p in data[attribute])
+                except (TypeError, ValueError) as exc:
+                    raise ConfigError(f"sampler {key} ({attribute}) must be a list of "
+                                      "[spread_deg, probability] pairs") from exc
+        try:
+            return cls(**data)
+        except TypeError as exc:
+            raise ConfigError(f"bad sampler setting: {exc}") from exc
+
+    def to_dict(self) -> dict:
+        """Plain values under the TOML keys (the spread presets' as before their attributes
+        were renamed: the config hash is computed over this)."""
+        toml_key = {attribute: key for key, attribute in SPREAD_PRESET_KEYS.items()}
+        out = {toml_key.get(k, k): v for k, v in dataclasses.asdict(self).items()}
+        for key, attribute in SPREAD_PRESET_KEYS.items():
+            out[key] = [list(p) for p in getattr(self, attribute)]
+        out["curl_range"] = list(self.curl_range)
+        return out

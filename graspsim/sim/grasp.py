@@ -15,17 +15,19 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from graspsim.errors import GraspsimError
+from graspsim.assets.hand import FINGER_CLOSE, SPREAD_LIMIT
+from graspsim.errors import GraspsimError, refuse_unknown_keys
+from graspsim.rotations import mat_to_quat, quat_to_mat  # noqa: F401  (re-exported)
 
 #: A quaternion whose norm is further than this from 1 is refused rather than normalised.
 QUAT_TOLERANCE = 1e-3
-SPREAD_RANGE = (0.0, math.pi)
-PRESHAPE_RANGE = (0.0, 2.5)
+#: A Barrett grasp's spread (rad) and pre-shape (finger commands, rad: 0 open .. FINGER_CLOSE).
+SPREAD_RANGE = SPREAD_LIMIT
+PRESHAPE_RANGE = (0.0, FINGER_CLOSE)
 EXPECTATIONS = ("hold", "fail")
 
 
@@ -41,37 +43,6 @@ def _vector(value, n: int, field: str) -> tuple[float, ...]:
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
         raise GraspError(f"grasp {field} must be {n} finite numbers, got {value!r}")
     return tuple(float(v) for v in arr)
-
-
-def quat_to_mat(q) -> np.ndarray:
-    """(3, 3) rotation of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def mat_to_quat(mat) -> np.ndarray:
-    """Unit quaternion (w, x, y, z), w >= 0, of a (3, 3) rotation."""
-    m = np.asarray(mat, dtype=float)
-    tr = np.trace(m)
-    if tr > 0:
-        s = math.sqrt(tr + 1.0) * 2
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    q = np.asarray(q)
-    q /= np.linalg.norm(q)
-    return -q if q[0] < 0 else q
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,6 +149,8 @@ class Grasp:
         return grasp
 
     def to_dict(self) -> dict:
+        """The grasp's JSON object (the module docstring's; ``hand`` only when not the
+        Barrett)."""
         out = dataclasses.asdict(self)
         out["position"], out["quaternion"] = list(self.position), list(self.quaternion)
         out["preshape"] = list(self.preshape)
@@ -187,22 +160,22 @@ class Grasp:
 
     @classmethod
     def from_dict(cls, data: dict) -> Grasp:
+        """A grasp from its JSON object; unknown keys are refused by name."""
         if not isinstance(data, dict):
             raise GraspError(f"a grasp must be a JSON object, got {type(data).__name__}")
-        fields = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - fields)
-        if unknown:
-            raise GraspError(f"unknown grasp key(s) {unknown}: known keys are {sorted(fields)}")
+        refuse_unknown_keys(data, cls, "grasp key(s)", GraspError)
         missing = [k for k in ("object", "position", "quaternion") if k not in data]
         if missing:
             raise GraspError(f"grasp is missing {missing}")
         return cls(**data)
 
     def to_json(self) -> str:
+        """:meth:`to_dict` as JSON text."""
         return json.dumps(self.to_dict())
 
     @classmethod
     def from_json(cls, text: str) -> Grasp:
+        """A grasp from JSON text (GraspError when it is not valid JSON)."""
         try:
             return cls.from_dict(json.loads(text))
         except json.JSONDecodeError as exc:

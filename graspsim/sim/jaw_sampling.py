@@ -19,7 +19,7 @@ A candidate is dropped at once when the pads, closed kinematically (both togethe
 travel a step), do not both first touch the object. The others are closed dynamically, as a
 shake trial closes the gripper, and kept when both pads then touch the object, the housing does
 not touch the support (a pad may rest on it) and, with ``require_antipodal``, two contacts on
-different links face each other within the friction cone. The Barrett's spread and pre-curl
+different links face each other within the friction cone. The Barrett's spread and pre-shape
 keys do not apply (a gripper grasp starts fully open).
 """
 
@@ -30,16 +30,16 @@ import numpy as np
 
 from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
-from graspsim.sim.grasp import Grasp
+from graspsim.sim.contacts import penetrating_contacts
 from graspsim.sim.sampling import (
     SampledGrasp,
     SamplerConfig,
-    SamplingError,
     _frame,
     approach_and_aim,
     approach_distance,
-    close_candidate,
-    penetrating_contacts,
+    palm_pose,
+    sample_grasp,
+    standoff_pose,
 )
 
 #: Pad travel per step of the kinematic closing, m.
@@ -102,13 +102,8 @@ class JawSampler:
         approach, aim = approach_and_aim(rng, cfg, self.com, self.axes, self.extents)
         y = self.closing_axis(rng, approach)
         rot = np.column_stack([np.cross(y, approach), y, approach])
-        distance = self._approach_to_contact(rot, aim, approach)
-        if distance is None:
-            return None
-        pose = np.eye(4)
-        pose[:3, :3] = rot
-        pose[:3, 3] = aim - (distance + cfg.standoff) * approach
-        return pose
+        return standoff_pose(rot, aim, approach, self._approach_to_contact(rot, aim, approach),
+                             cfg.standoff)
 
     def _place(self, pose: np.ndarray, travel: float) -> None:
         """The gripper (kinematically) at palm ``pose``, both pads ``travel`` m from open."""
@@ -123,9 +118,8 @@ class JawSampler:
         return penetrating_contacts(self.data, self.hand_geoms)
 
     def _touches(self, rot: np.ndarray, position: np.ndarray) -> bool:
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = rot, position
-        self._place(pose, 0.0)
+        """Does the open gripper at this palm pose touch the object or the table?"""
+        self._place(palm_pose(rot, position), 0.0)
         return any(True for _ in self._hand_contacts())
 
     def _approach_to_contact(self, rot, aim, approach, tol: float = 5e-4):
@@ -161,23 +155,17 @@ class JawSampler:
             return None
         return pads
 
+    def candidate(self, rng: np.random.Generator) -> tuple[np.ndarray, dict] | None:
+        """A proposal whose pads, closed kinematically, both first touch the object: (palm
+        pose (4, 4) world, its Grasp spread and pre-shape: fully open); else None."""
+        pose = self.propose(rng)
+        if pose is None or len(self.pads_reaching(pose)) < 2:
+            return None
+        return pose, {"spread": 0.0, "preshape": (0.0,) * len(self.fingers)}
+
     def sample(self, rng: np.random.Generator, name: str = "") -> SampledGrasp:
         """Propose candidates until one is accepted (at most ``max_attempts``)."""
-        obj = self.scene.object
-        inv = np.linalg.inv(self.scene.object_pose)
-        hand = self.scene.hand_spec.name
-        for attempt in range(1, self.config.max_attempts + 1):
-            pose = self.propose(rng)
-            if pose is None or len(self.pads_reaching(pose)) < 2:
-                continue
-            grasp = Grasp.from_pose(obj.name, inv @ pose, spread=0.0,
-                                    preshape=(0.0,) * len(self.fingers), name=name, hand=hand)
-            sampled = close_candidate(self, grasp, attempt)
-            if sampled is not None:
-                return sampled
-        raise SamplingError(
-            f"no acceptable {hand} grasp of {obj.name} in {self.config.max_attempts} "
-            "candidates: raise [sampler] max_attempts or widen the elevations and offsets")
+        return sample_grasp(self, rng, name)
 
 
 class UserHandSampler(JawSampler):
@@ -198,4 +186,5 @@ class UserHandSampler(JawSampler):
         mujoco.mj_collision(self.model, self.data)
 
     def pads_reaching(self, pose: np.ndarray) -> tuple[str, ...]:
+        """Every finger: there is no kinematic pre-check of a user hand."""
         return self.fingers

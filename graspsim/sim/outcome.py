@@ -5,7 +5,7 @@ object is off the table (no object-table contact, raised >= ``min_lift`` above i
 height), at least one hand link touches it, and its pose in the palm frame has moved less than
 ``max_slip`` and ``max_rotation`` since the lift began. Unstable physics (NaN, a MuJoCo warning, a
 reset of simulated time, an object flung faster than ``max_object_speed``) gives ``unstable``,
-never a success or a failure.
+never a success or a failure. :func:`judge_trial` applies the rule to one trial's record.
 """
 
 from __future__ import annotations
@@ -14,17 +14,18 @@ import dataclasses
 
 import numpy as np
 
+from graspsim.rotations import quat_angle_deg
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.trajectory import Timeline, segments
 
-STATUSES = ("success", "failure", "unstable", "invalid")
 #: How a failed trial failed (TrialOutcome.failure_mode); see :func:`_failure`.
 FAILURE_MODES = ("never_lifted", "dropped_lift", "dropped_shake", "slipped")
 
 
 @dataclasses.dataclass
 class TrialOutcome:
-    """One trial. ``status`` is one of success, failure, unstable, invalid; ``reason`` says why
+    """One trial. ``status`` is one of :data:`graspsim.schema.TRIAL_STATUSES` (success,
+    failure, unstable, invalid); ``reason`` says why
     for all but success. Slips are (translation m, rotation deg) of the object in the palm frame
     over each phase; ``contacts_end`` names the hand links touching the object at the end;
     ``deepest_penetration`` is metres (>= 0) over the whole trial; ``tracking_error`` the
@@ -56,33 +57,31 @@ class TrialOutcome:
 
     @property
     def valid(self) -> bool:
+        """Success or failure: a trial that counts towards the success rate."""
         return self.status in ("success", "failure")
 
     @property
     def success(self) -> bool:
+        """The trial held the object."""
         return self.status == "success"
 
     def to_dict(self) -> dict:
+        """Plain values (slips as lists), JSON-ready."""
         out = dataclasses.asdict(self)
         for key in ("slip_close", "slip_lift", "slip_shake", "slip_total"):
             out[key] = None if out[key] is None else [float(v) for v in out[key]]
         return out
 
 
-def _quat_angle_deg(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-    """Angle (deg) of the rotation between unit quaternions (..., 4)."""
-    dot = np.clip(np.abs(np.sum(q0 * q1, axis=-1)), 0.0, 1.0)
-    return np.rad2deg(2.0 * np.arccos(dot))
-
-
 def _slip(pos: np.ndarray, quat: np.ndarray, a: int, b: int) -> tuple[float, float]:
-    return (float(np.linalg.norm(pos[b] - pos[a])), float(_quat_angle_deg(quat[a], quat[b])))
+    return (float(np.linalg.norm(pos[b] - pos[a])), float(quat_angle_deg(quat[a], quat[b])))
 
 
-def evaluate(sensor, state_time: np.ndarray, sensordata: np.ndarray, palm_commands: np.ndarray,
-             rest_height: float, line: Timeline, config: ShakeConfig,
-             warnings: dict[str, int], link_names: tuple[str, ...]) -> TrialOutcome:
-    """Outcome of one trial.
+def judge_trial(sensor, state_time: np.ndarray, sensordata: np.ndarray,
+                palm_commands: np.ndarray, rest_height: float, line: Timeline,
+                config: ShakeConfig, warnings: dict[str, int],
+                link_names: tuple[str, ...]) -> TrialOutcome:
+    """The outcome of one trial from its record (the rule of the module docstring).
 
     sensor : callable(sensordata, name) -> columns (ShakeScene.sensor)
     state_time : (T,) simulated time per step; sensordata : (T, nsensordata);
@@ -157,7 +156,7 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
              shaken: bool, held_at_end: bool) -> tuple[str, str, float | None, str]:
     """(failure mode, phase, time s, reason) of a failed trial: when and how it failed.
 
-    The outcome rule itself looks at the last step only (:func:`evaluate`); this explains it.
+    The outcome rule itself looks at the last step only (:func:`judge_trial`); this explains it.
     Modes (:data:`FAILURE_MODES`): ``never_lifted`` (the object never rose ``min_lift`` off the
     support in the hand during the lift, or is held at the end but not that high), ``dropped_lift``
     (it rose, then was lost for good before the lift ended), ``dropped_shake`` (lost for good
@@ -171,7 +170,7 @@ def _failure(sensor, sensordata, gain, pos, quat, line: Timeline, config: ShakeC
     lift0, lift1 = line.start("lift"), line.stop("lift")
     if held_at_end:
         trans = np.linalg.norm(pos[lift0:] - pos[lift0], axis=1)
-        rot = _quat_angle_deg(quat[lift0], quat[lift0:])
+        rot = quat_angle_deg(quat[lift0], quat[lift0:])
         past = (trans >= config.max_slip) | (rot >= config.max_rotation)
         if not past[-1]:  # in the hand, within the slip limits, but not raised min_lift
             return ("never_lifted", "lift", None,

@@ -34,11 +34,12 @@ Proposal (:func:`propose`), in the world frame of the object at rest:
 3. *Near the centre of mass* (``centre_offset``, ``aim_jitter``): the aim point is the centre
    of mass moved along the remaining axis by up to ``centre_offset`` of the object's extent
    there, plus a little jitter across it.
-4. *Power or precision, with the usual pre-shapes* (``power_probability``, ``curl_range``,
-   ``wrap_preshapes``, ``end_preshapes``): with probability ``power_probability`` a power grasp
-   (fingers open, the palm laid on the object: kept only if the palm face ends within
-   ``max_palm_gap`` of it, below), otherwise a precision grasp (fingers pre-curled to a closure
-   drawn from ``curl_range`` so the fingertips lead, as for a pinch); wraps mostly with F1 and F2
+4. *Power or precision, with the usual spreads* (``power_probability``, ``curl_range``,
+   ``wrap_spreads`` / ``wrap_preshapes``, ``end_spreads`` / ``end_preshapes``): with probability
+   ``power_probability`` a power grasp (fingers open, the palm laid on the object: kept only if
+   the palm face ends within ``max_palm_gap`` of it, below), otherwise a precision grasp (the
+   pre-shape: fingers pre-curled to a closure drawn from ``curl_range`` so the fingertips lead,
+   as for a pinch); wraps mostly with F1 and F2
    side by side opposite F3 (spread 0), end grasps mostly with the three fingers 120 degrees
    apart (spread 60 degrees).
 5. The open hand is then approached to contact along the approach line, as for every strategy.
@@ -127,9 +128,9 @@ def closing_axes(axes: np.ndarray, extents: np.ndarray, approach: np.ndarray,
 
 
 def propose(sampler, rng: np.random.Generator):
-    """One plausible candidate: (palm pose (4, 4) world, spread rad, curl rad), approached to
-    contact; None when this draw gives no candidate (no direction, no spannable width, or the
-    approach line touches nothing)."""
+    """One plausible candidate: (palm pose (4, 4) world, spread rad, pre-shape rad), approached
+    to contact; None when this draw gives no candidate (no direction, no spannable width, or
+    the approach line touches nothing)."""
     cfg = sampler.config
     axes, extents = sampler.axes, sampler.extents
     _, end_ok, flat = approach_kinds(extents, cfg.max_end_aspect, cfg.flat_thickness)
@@ -166,15 +167,10 @@ def propose(sampler, rng: np.random.Generator):
         * extents[k_free] * axes[k_free]
     jitter = rng.normal(0.0, cfg.aim_jitter * extents[1:].mean(), size=3)
     aim = aim + jitter - np.dot(jitter, approach) * approach
-    spread = sampler.draw_spread(rng, cfg.wrap_preshapes if wrap else cfg.end_preshapes)
-    curl = 0.0 if rng.uniform() < cfg.power_probability else float(rng.uniform(*cfg.curl_range))
-    distance = sampler._approach_to_contact(rot, aim, approach, spread, curl)
-    if distance is None:
-        return None
-    pose = np.eye(4)
-    pose[:3, :3] = rot
-    pose[:3, 3] = aim - (distance + cfg.standoff) * approach
-    return pose, spread, curl
+    spread = sampler.draw_spread(rng, cfg.wrap_spreads if wrap else cfg.end_spreads)
+    preshape = 0.0 if rng.uniform() < cfg.power_probability \
+        else float(rng.uniform(*cfg.curl_range))
+    return sampler.approached(rot, aim, approach, spread, preshape)
 
 
 def antipodal(points: np.ndarray, normals: np.ndarray, links, mu: float) -> bool:

@@ -22,8 +22,8 @@ import numpy as np
 
 from graspsim.assets.hand import BARRETT_XML, FINGER_CLOSE, BarrettHand
 from graspsim.assets.object_mjcf import CONTACT, ROLLING_FRICTION, TORSIONAL_FRICTION
+from graspsim.rotations import IDENTITY_QUAT, axis_rotation, quat_angle_deg
 from graspsim.sim.scene import SceneSettings
-from graspsim.sim.trajectory import axis_rotation
 
 GRAVITY = 9.81
 #: Half-sizes (m) of the pinched box: 40 mm between the pads, 60 x 60 mm faces.
@@ -143,16 +143,19 @@ class PinchRig:
             mujoco.mj_step(m, d)
 
     def box_in_carriage(self) -> np.ndarray:
+        """(3,) the box's position relative to the carriage, world axes, m."""
         return self.data.xpos[self.box] - self.data.xpos[self.carriage]
 
     def box_rotation_deg(self) -> float:
-        quat = self.data.xquat[self.box]
-        return float(np.rad2deg(2.0 * np.arccos(np.clip(abs(quat[0]), 0.0, 1.0))))
+        """How far the box has turned from the world axes, deg."""
+        return float(quat_angle_deg(IDENTITY_QUAT, self.data.xquat[self.box]))
 
     def warnings(self) -> int:
+        """MuJoCo warnings raised so far, all kinds together."""
         return int(sum(w.number for w in self.data.warning))
 
     def steps(self, seconds: float) -> int:
+        """Steps of the rig's timestep in ``seconds``."""
         return int(round(seconds / self.dt))
 
 

@@ -17,10 +17,12 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from graspsim.assets.mounted import MountedHand, WristSingularityError
-from graspsim.sim.closed import ClosedGrasp, closed_grasp
+from graspsim.schema import TRIAL_STATUSES, held
+from graspsim.sim.closed import ClosedGrasp, read_closed_grasp
 from graspsim.sim.config import ShakeConfig
+from graspsim.sim.contacts import hand_contacts
 from graspsim.sim.grasp import Grasp, GraspError, check_grasp
-from graspsim.sim.outcome import STATUSES, TrialOutcome, evaluate
+from graspsim.sim.outcome import TrialOutcome, judge_trial
 from graspsim.sim.scene import ShakeScene, shake_scene
 from graspsim.sim.trajectory import palm_trajectory, perturbation, timeline
 
@@ -53,12 +55,14 @@ class ShakeResult:
 
     @property
     def statuses(self) -> dict[str, int]:
-        counts = {s: 0 for s in STATUSES}
+        """Trials per status, every status of :data:`graspsim.schema.TRIAL_STATUSES` named."""
+        counts = {s: 0 for s in TRIAL_STATUSES}
         for t in self.trials:
             counts[t.status] += 1
         return counts
 
     def to_dict(self) -> dict:
+        """Plain values, JSON-ready (``graspsim shake --json``)."""
         return {
             "grasp": self.grasp.to_dict(),
             "trials": [t.to_dict() for t in self.trials],
@@ -111,16 +115,12 @@ class TrialRunner:
 
     def _start_collisions(self, model: mujoco.MjModel, data: mujoco.MjData,
                           hand: MountedHand) -> list[str]:
-        hand_geoms = set(int(g) for g in hand.geom_ids)
-        hits = []
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if (g1 in hand_geoms) != (g2 in hand_geoms) and c.dist < -START_PENETRATION:
-                hg, other = (g1, g2) if g1 in hand_geoms else (g2, g1)
-                hits.append(f"{model.geom(hg).name} with {model.geom(other).name} "
-                            f"({-1000 * c.dist:.1f} mm deep)")
-        return hits
+        """The hand's contacts deeper than :data:`START_PENETRATION`, described."""
+        dist = data.contact.dist
+        return [f"{model.geom(hg).name} with {model.geom(other).name} "
+                f"({-1000 * dist[i]:.1f} mm deep)"
+                for i, hg, other, _ in hand_contacts(data, set(int(g) for g in hand.geom_ids))
+                if dist[i] < -START_PENETRATION]
 
     def prepare(self, grasp: Grasp, model: mujoco.MjModel, hand: MountedHand, palm: np.ndarray,
                 pert: dict | None) -> PreparedTrial:
@@ -176,7 +176,7 @@ class TrialRunner:
     # -- running ------------------------------------------------------------------------------
 
     def run(self, prepared: list[PreparedTrial], nthread: int) -> list[TrialOutcome]:
-        """Run the valid trials in batched rollouts; evaluate every trial.
+        """Run the valid trials in batched rollouts; judge every trial (:func:`judge_trial`).
 
         The trials run to the end of the lift first; those whose object is then still on the
         table or out of the hand have failed for good and are not shaken (the outcome rule
@@ -205,9 +205,9 @@ class TrialRunner:
         for k, i in enumerate(runnable):
             # attribute warnings to trials by rerunning each alone (rare: only if MuJoCo warned)
             warns = self._trial_warnings(batch[k], len(records[k][0])) if warned else {}
-            out = evaluate(self.scene.sensor, records[k][0][:, 0], records[k][1],
-                           prepared[i].palm_positions, self.rest_height, self.line,
-                           self.config, warns, self.scene.link_bodies)
+            out = judge_trial(self.scene.sensor, records[k][0][:, 0], records[k][1],
+                              prepared[i].palm_positions, self.rest_height, self.line,
+                              self.config, warns, self.scene.link_bodies)
             out.perturbation = prepared[i].perturbation
             outcomes[i] = out
         return outcomes
@@ -264,10 +264,14 @@ class TrialRunner:
         data.ctrl[:] = prepared.ctrl[nstep - 1]  # the state holds no ctrl: squeeze as the trial
         mujoco.mj_forward(prepared.model, data)
         hand = self.scene.bind_hand(prepared.model)
-        return closed_grasp(self.scene, hand, prepared.model, data, grasp)
+        return read_closed_grasp(self.scene, hand, prepared.model, data, grasp)
 
     def shake(self, grasp: Grasp, trials: int = 10, seed: int = 0, nthread: int | None = None,
               with_closed: bool = True) -> ShakeResult:
+        """Run ``trials`` perturbed trials of ``grasp`` (trial i perturbed by
+        ``default_rng([seed, i])``) on ``nthread`` threads (default: one per trial, up to the
+        CPUs), the nominal trial with ``[shake] nominal_trial``, and, with ``with_closed``, the
+        nominal closing; the label is :func:`graspsim.schema.held` of the success rate."""
         start = time.perf_counter()
         model, hand, palm = self.grasp_model(grasp)
         prepared = [self.prepare(grasp, model, hand, palm,
@@ -282,7 +286,7 @@ class TrialRunner:
             if with_closed else None
         valid = [o for o in outcomes if o.valid]
         rate = sum(o.success for o in valid) / len(valid) if valid else None
-        label = None if rate is None else bool(rate >= self.config.success_threshold - 1e-12)
+        label = None if rate is None else bool(held(rate, self.config.success_threshold))
         return ShakeResult(grasp, outcomes, rate, label, closed, seed, self.config,
                            time.perf_counter() - start, nominal)
 

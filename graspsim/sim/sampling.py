@@ -16,9 +16,9 @@ mass, thumb opposite the fingers (:mod:`graspsim.sim.plausible` documents every 
    axis (the F1-F2 line along it, as for a wrap), the rest uniform;
 4. a spread from the Barrett's usual pre-shapes: parallel fingers (0, wraps), about 60 degrees
    (three fingers 120 degrees apart), opposed F1-F2 (90 degrees), or anything in between; and,
-   with probability ``curl_probability``, fingers pre-curled to a closure drawn from
-   ``curl_range`` (rad), so that fingertips lead the approach (what a person does to pinch a
-   flat object off a table);
+   with probability ``curl_probability``, a pre-shape: fingers pre-curled to a closure drawn
+   from ``curl_range`` (rad), so that fingertips lead the approach (what a person does to pinch
+   a flat object off a table);
 5. approach to contact: the open hand moves along the approach line until any link touches the
    object or the table (GraspIt!'s approach), found by bisection to 0.5 mm, then stops
    ``standoff`` short of it.
@@ -41,137 +41,18 @@ import mujoco
 import numpy as np
 
 from graspsim.assets.hand import FINGERS, PROXIMAL_LIMIT
-from graspsim.errors import ConfigError, GraspsimError, check_field_types, refuse_unknown_keys
+from graspsim.assets.hands import DEFAULT_HAND
+from graspsim.errors import GraspsimError
 from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
+from graspsim.sim.config import (  # noqa: F401  (re-exported: the sampler's settings)
+    SPREAD_PRESET_KEYS,
+    STRATEGIES,
+    SamplerConfig,
+)
+from graspsim.sim.contacts import penetrating_contacts
 from graspsim.sim.grasp import Grasp
 from graspsim.sim.rollout import TrialRunner
-
-STRATEGIES = ("plausible", "broad")
-
-
-@dataclasses.dataclass(frozen=True)
-class SamplerConfig:
-    """Parameters of the grasp sampler (angles in degrees, lengths in metres).
-
-    strategy : "plausible" (grasps as a person picks them, :mod:`graspsim.sim.plausible`) or
-        "broad" (the earlier sampler: approach directions over the whole upper view sphere).
-
-    Both strategies: ``min_elevation`` / ``max_elevation`` (approach directions, 0 horizontal,
-    90 straight down; never from below the support), ``roll_jitter``, ``spread_jitter``,
-    ``aim_jitter`` (of the mean cross-section), ``curl_range`` (pre-curl of fingertip-led
-    candidates, rad), ``standoff`` (stop short of first contact),
-    ``min_fingers`` (fingers that must touch after closing), ``max_attempts``.
-
-    Broad only: ``curl_probability`` (share of pre-curled candidates), ``axis_offset`` (aim
-    along e1, fraction of its length), ``aligned_roll`` (share of
-    candidates with the fingers curling around e1), ``preshapes`` (spread presets, deg, with
-    their probabilities; the rest uniform up to the largest).
-
-    Plausible only (the reasons are in :mod:`graspsim.sim.plausible`): ``wrap_probability``
-    (share of approaches perpendicular to e1), ``power_probability`` (share of power grasps:
-    open fingers, the palm within ``max_palm_gap`` m of the object after closing; the others are
-    precision grasps pre-curled within ``curl_range``), ``max_end_aspect`` (objects at least
-    this elongated are only wrapped), ``flat_thickness`` (thinner objects are approached onto
-    their broad face only, m), ``approach_jitter`` (deg off the principal axis), ``min_width`` /
-    ``max_width`` (the object's extent along the closing line that the hand spans),
-    ``around_probability`` (a wrap closes around the long axis when it can), ``centre_offset``
-    (aim along the free axis, fraction of the extent), ``wrap_preshapes`` / ``end_preshapes``
-    (spread presets of wraps and end grasps), ``require_antipodal`` (two real contacts on
-    different links face each other within the friction cone), ``max_centre_offset`` (the
-    contacts' centroid from the centre of mass along e1, fraction of its length).
-    """
-
-    strategy: str = "plausible"
-    min_elevation: float = 0.0
-    max_elevation: float = 90.0
-    axis_offset: float = 0.3
-    aim_jitter: float = 0.1
-    aligned_roll: float = 0.5
-    roll_jitter: float = 15.0
-    preshapes: tuple[tuple[float, float], ...] = ((0.0, 0.35), (60.0, 0.3), (90.0, 0.15))
-    spread_jitter: float = 5.0
-    curl_probability: float = 0.4
-    curl_range: tuple[float, float] = (0.3, 1.2)
-    standoff: float = 0.005
-    min_fingers: int = 2
-    max_attempts: int = 3000
-    wrap_probability: float = 0.75
-    power_probability: float = 0.6
-    max_palm_gap: float = 0.02
-    max_end_aspect: float = 1.6
-    flat_thickness: float = 0.03
-    approach_jitter: float = 10.0
-    min_width: float = 0.015
-    max_width: float = 0.2
-    around_probability: float = 0.8
-    centre_offset: float = 0.15
-    wrap_preshapes: tuple[tuple[float, float], ...] = ((0.0, 0.6), (60.0, 0.3))
-    end_preshapes: tuple[tuple[float, float], ...] = ((60.0, 0.6), (0.0, 0.3))
-    require_antipodal: bool = True
-    max_centre_offset: float = 0.25
-
-    def __post_init__(self):
-        check_field_types(self, "[sampler]")
-        negative = [f.name for f in dataclasses.fields(self)
-                    if isinstance(f.default, float) and getattr(self, f.name) < 0]
-        if negative:
-            raise ConfigError(f"[sampler] {negative[0]}: must be >= 0, got "
-                              f"{getattr(self, negative[0])!r}")
-        if self.strategy not in STRATEGIES:
-            raise ConfigError(f"sampler strategy must be one of {list(STRATEGIES)}, got "
-                              f"{self.strategy!r}")
-        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
-            presets = getattr(self, key)
-            total = sum(p for _, p in presets)
-            if not 0 <= total <= 1 or any(not 0 <= s <= 180 for s, _ in presets):
-                raise ConfigError(f"sampler {key} must be [spread deg 0..180, probability] "
-                                  "pairs whose probabilities sum to at most 1")
-        for key in ("wrap_probability", "around_probability", "power_probability"):
-            if not 0 <= getattr(self, key) <= 1:
-                raise ConfigError(f"sampler {key} must lie in 0..1")
-        if not 0 < self.min_width <= self.max_width:
-            raise ConfigError("sampler widths must satisfy 0 < min_width <= max_width (m)")
-        if self.max_end_aspect < 1 or self.flat_thickness < 0:
-            raise ConfigError("sampler max_end_aspect must be >= 1 and flat_thickness >= 0")
-        if self.centre_offset < 0 or self.max_centre_offset <= 0 or self.approach_jitter < 0:
-            raise ConfigError("sampler centre_offset and approach_jitter must be >= 0 and "
-                              "max_centre_offset > 0")
-        if not 0 <= self.min_elevation <= self.max_elevation <= 90:
-            raise ConfigError("sampler elevations must satisfy 0 <= min_elevation <= "
-                              "max_elevation <= 90 (approaching from below the table is not "
-                              "possible)")
-        if not (0 <= self.curl_probability <= 1
-                and 0 <= self.curl_range[0] <= self.curl_range[1] <= 2.4):
-            raise ConfigError("sampler curl_probability must lie in 0..1 and curl_range be "
-                              "[low, high] rad within 0..2.4")
-        if self.max_attempts < 1 or not 1 <= self.min_fingers <= 3:
-            raise ConfigError("sampler max_attempts must be >= 1 and min_fingers 1..3")
-
-    @classmethod
-    def from_dict(cls, data: dict) -> SamplerConfig:
-        refuse_unknown_keys(data, cls, "sampler")
-        data = dict(data)
-        if "curl_range" in data:
-            data["curl_range"] = tuple(float(v) for v in data["curl_range"])
-        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
-            if key in data:
-                try:
-                    data[key] = tuple((float(s), float(p)) for s, p in data[key])
-                except (TypeError, ValueError) as exc:
-                    raise ConfigError(f"sampler {key} must be a list of [spread_deg, "
-                                      "probability] pairs") from exc
-        try:
-            return cls(**data)
-        except TypeError as exc:
-            raise ConfigError(f"bad sampler setting: {exc}") from exc
-
-    def to_dict(self) -> dict:
-        out = dataclasses.asdict(self)
-        for key in ("preshapes", "wrap_preshapes", "end_preshapes"):
-            out[key] = [list(p) for p in getattr(self, key)]
-        out["curl_range"] = list(self.curl_range)
-        return out
 
 
 class SamplingError(GraspsimError, RuntimeError):
@@ -245,9 +126,9 @@ class GraspSampler:
         return float(np.deg2rad(rng.uniform(0.0, top)))
 
     def propose(self, rng: np.random.Generator) -> tuple[np.ndarray, float, float] | None:
-        """One candidate's palm pose (4, 4 world), spread (rad) and finger pre-curl (rad),
-        approached to contact, by the config's strategy; None when the draw gives no
-        candidate (for instance the approach line touches nothing)."""
+        """One candidate's palm pose (4, 4 world), spread (rad) and pre-shape (each finger's
+        pre-curl, rad), approached to contact, by the config's strategy; None when the draw
+        gives no candidate (for instance the approach line touches nothing)."""
         if self.config.strategy == "plausible":
             return plausible.propose(self, rng)
         return self._propose_broad(rng)
@@ -264,16 +145,19 @@ class GraspSampler:
             roll = rng.uniform(0.0, 2.0 * np.pi)
         c, s = np.cos(roll), np.sin(roll)
         rot = rot @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        spread = self.draw_spread(rng, cfg.preshapes)
-        curl = float(rng.uniform(*cfg.curl_range)) if rng.uniform() < cfg.curl_probability \
+        spread = self.draw_spread(rng, cfg.spreads)
+        preshape = float(rng.uniform(*cfg.curl_range)) if rng.uniform() < cfg.curl_probability \
             else 0.0
-        distance = self._approach_to_contact(rot, aim, approach, spread, curl)
-        if distance is None:
-            return None
-        pose = np.eye(4)
-        pose[:3, :3] = rot
-        pose[:3, 3] = aim - (distance + cfg.standoff) * approach
-        return pose, spread, curl
+        return self.approached(rot, aim, approach, spread, preshape)
+
+    def approached(self, rot: np.ndarray, aim: np.ndarray, approach: np.ndarray, spread: float,
+                   preshape: float) -> tuple[np.ndarray, float, float] | None:
+        """The candidate (palm pose, spread, pre-shape) of the open hand moved along
+        ``approach`` towards ``aim`` (world) to first contact, stopped ``standoff`` short of
+        it; None when it touches nothing (:func:`approach_distance`)."""
+        distance = self._approach_to_contact(rot, aim, approach, spread, preshape)
+        pose = standoff_pose(rot, aim, approach, distance, self.config.standoff)
+        return None if pose is None else (pose, spread, preshape)
 
     def _place(self, pose: np.ndarray, spread: float, closure: np.ndarray) -> None:
         """Put the hand (kinematically) at palm ``pose`` with ``spread`` and per-finger
@@ -292,14 +176,12 @@ class GraspSampler:
         return penetrating_contacts(self.data, self.hand_geoms)
 
     def _touches(self, rot: np.ndarray, position: np.ndarray, spread: float,
-                 curl: float) -> bool:
+                 preshape: float) -> bool:
         """Does the pre-shaped hand at this palm pose touch the object or the table?"""
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = rot, position
-        self._place(pose, spread, np.full(3, curl))
+        self._place(palm_pose(rot, position), spread, np.full(3, preshape))
         return any(True for _ in self._hand_contacts())
 
-    def fingers_reaching(self, pose: np.ndarray, spread: float, curl: float,
+    def fingers_reaching(self, pose: np.ndarray, spread: float, preshape: float,
                          step: float = 0.04) -> tuple[str, ...]:
         """GraspIt!'s autoGrasp, kinematically: close every finger in ``step`` rad increments;
         a finger stops at its first contact. With the broad strategy a fingertip on the table
@@ -308,7 +190,7 @@ class GraspSampler:
         candidates that passed the sliding rule ended with fewer than two fingers on it).
         Returns the fingers whose first contact is the object (a cheap filter before the
         dynamic closing)."""
-        closure = np.full(3, curl)
+        closure = np.full(3, preshape)
         moving = [True, True, True]
         reached = []
         finger_of = self.finger_of_geom
@@ -330,11 +212,11 @@ class GraspSampler:
                     moving[f] = False
         return tuple(sorted(reached))
 
-    def _approach_to_contact(self, rot, aim, approach, spread, curl, tol: float = 5e-4):
+    def _approach_to_contact(self, rot, aim, approach, spread, preshape, tol: float = 5e-4):
         """Largest distance back from ``aim`` along the approach at which the open hand first
         touches something, by bisection; None if it touches nothing down to the aim point."""
         far = float(np.linalg.norm(self.extents)) + 0.35
-        return approach_distance(lambda point: self._touches(rot, point, spread, curl), aim,
+        return approach_distance(lambda point: self._touches(rot, point, spread, preshape), aim,
                                  approach, far, tol)
 
     # -- accepted grasps ------------------------------------------------------------------------
@@ -378,25 +260,20 @@ class GraspSampler:
                 reasons.append(f"a power grasp whose palm is {1000 * gap:.0f} mm from the object")
         return reasons
 
+    def candidate(self, rng: np.random.Generator) -> tuple[np.ndarray, dict] | None:
+        """A proposal whose fingers, closed kinematically, reach the object with at least
+        ``min_fingers``: (palm pose (4, 4) world, its Grasp spread and pre-shape); else None."""
+        proposal = self.propose(rng)
+        if proposal is None:
+            return None
+        pose, spread, preshape = proposal
+        if len(self.fingers_reaching(pose, spread, preshape)) < self.config.min_fingers:
+            return None
+        return pose, {"spread": spread, "preshape": (preshape,) * 3}
+
     def sample(self, rng: np.random.Generator, name: str = "") -> SampledGrasp:
         """Propose candidates until one is accepted (at most ``max_attempts``)."""
-        obj = self.scene.object
-        inv = np.linalg.inv(self.scene.object_pose)
-        for attempt in range(1, self.config.max_attempts + 1):
-            proposal = self.propose(rng)
-            if proposal is None:
-                continue
-            pose, spread, curl = proposal
-            if len(self.fingers_reaching(pose, spread, curl)) < self.config.min_fingers:
-                continue
-            grasp = Grasp.from_pose(obj.name, inv @ pose, spread=spread, preshape=(curl,) * 3,
-                                    name=name)
-            sampled = close_candidate(self, grasp, attempt)
-            if sampled is not None:
-                return sampled
-        raise SamplingError(
-            f"no acceptable grasp of {obj.name} in {self.config.max_attempts} candidates: raise "
-            "[sampler] max_attempts or widen the elevations and offsets")
+        return sample_grasp(self, rng, name)
 
 
 def approach_and_aim(rng: np.random.Generator, cfg: SamplerConfig, com: np.ndarray,
@@ -415,13 +292,20 @@ def approach_and_aim(rng: np.random.Generator, cfg: SamplerConfig, com: np.ndarr
     return approach, aim + jitter - np.dot(jitter, e1) * e1
 
 
-def penetrating_contacts(data: mujoco.MjData, hand_geoms: set[int]):
-    """(hand geom, other geom) pairs of the contacts in ``data`` between a hand geom and
-    anything else that penetrate (dist < 0)."""
-    for i in range(data.ncon):
-        g1, g2 = int(data.contact.geom[i, 0]), int(data.contact.geom[i, 1])
-        if ((g1 in hand_geoms) != (g2 in hand_geoms)) and data.contact.dist[i] < 0:
-            yield (g1, g2) if g1 in hand_geoms else (g2, g1)
+def palm_pose(rot: np.ndarray, position: np.ndarray) -> np.ndarray:
+    """(4, 4) the palm pose of orientation ``rot`` (3, 3) at ``position`` (3,)."""
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rot, position
+    return pose
+
+
+def standoff_pose(rot: np.ndarray, aim: np.ndarray, approach: np.ndarray,
+                  distance: float | None, standoff: float) -> np.ndarray | None:
+    """(4, 4) the palm pose ``standoff`` short of the first contact ``distance`` back from
+    ``aim`` along ``approach`` (:func:`approach_distance`); None when ``distance`` is None."""
+    if distance is None:
+        return None
+    return palm_pose(rot, aim - (distance + standoff) * approach)
 
 
 def approach_distance(touches, aim: np.ndarray, approach: np.ndarray, far: float,
@@ -452,6 +336,27 @@ def close_candidate(sampler, grasp: Grasp, attempt: int) -> SampledGrasp | None:
     closed = sampler.runner.close(grasp, trial)
     fingers = sampler.accept(closed)
     return None if fingers is None else SampledGrasp(grasp, closed, attempt, fingers)
+
+
+def sample_grasp(sampler, rng: np.random.Generator, name: str = "") -> SampledGrasp:
+    """Draw ``sampler.candidate(rng)`` (a palm pose in the world and its Grasp keywords, or
+    None) and close each candidate (:func:`close_candidate`) until one is accepted, at most
+    ``[sampler] max_attempts`` draws; SamplingError when none is."""
+    obj, hand = sampler.scene.object, sampler.scene.hand_spec.name
+    inv = np.linalg.inv(sampler.scene.object_pose)
+    for attempt in range(1, sampler.config.max_attempts + 1):
+        drawn = sampler.candidate(rng)
+        if drawn is None:
+            continue
+        pose, shape = drawn
+        grasp = Grasp.from_pose(obj.name, inv @ pose, name=name, hand=hand, **shape)
+        sampled = close_candidate(sampler, grasp, attempt)
+        if sampled is not None:
+            return sampled
+    which = "" if hand == DEFAULT_HAND else f"{hand} "
+    raise SamplingError(
+        f"no acceptable {which}grasp of {obj.name} in {sampler.config.max_attempts} candidates: "
+        "raise [sampler] max_attempts or widen the elevations and offsets")
 
 
 def grasp_sampler(runner: TrialRunner, config: SamplerConfig | None = None):

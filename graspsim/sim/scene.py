@@ -33,7 +33,7 @@ from graspsim.assets.hands import DEFAULT_HAND, HandSpec, get_hand
 from graspsim.assets.objects import ObjectModel
 from graspsim.assets.objects import load as load_object
 from graspsim.errors import ConfigError, check_field_types
-from graspsim.sim.grasp import quat_to_mat
+from graspsim.rotations import quat_to_mat
 
 TABLE_HALF_SIZE = (0.5, 0.5, 0.02)  # metres: a 1 m x 1 m table, 4 cm thick, top at z = 0
 
@@ -93,6 +93,8 @@ class SceneSettings:
 
 @dataclasses.dataclass(frozen=True)
 class SensorSlice:
+    """Where a sensor's values lie in ``data.sensordata``: start ``adr``, ``dim`` values."""
+
     adr: int
     dim: int
 

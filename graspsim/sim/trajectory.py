@@ -10,6 +10,7 @@ import dataclasses
 
 import numpy as np
 
+from graspsim.rotations import axis_rotation
 from graspsim.sim.config import ShakeConfig
 
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -24,12 +25,15 @@ class Timeline:
 
     @property
     def steps(self) -> int:
+        """Steps of the whole trial."""
         return max(stop for _, stop in self.phases.values())
 
     def start(self, phase: str) -> int:
+        """First step of ``phase``."""
         return self.phases[phase][0]
 
     def stop(self, phase: str) -> int:
+        """Step after the last of ``phase``."""
         return self.phases[phase][1]
 
 
@@ -88,14 +92,6 @@ def shake_signal(n: int, dt: float, frequency: float, phase: float) -> np.ndarra
     t = np.arange(n) * dt
     edge = int(round(0.25 / frequency / dt))
     return np.sin(2.0 * np.pi * frequency * t + phase) * envelope(n, edge)
-
-
-def axis_rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotations by ``angle`` (..., rad) about the unit ``axis`` (3,) (Rodrigues)."""
-    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    angle = np.asarray(angle, dtype=float)[..., None, None]
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
 def palm_trajectory(grasp_pose: np.ndarray, config: ShakeConfig, line: Timeline,

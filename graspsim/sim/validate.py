@@ -74,6 +74,7 @@ class Check:
 
     @property
     def passed(self) -> bool:
+        """The measurement lies within the tolerance (or under the bound)."""
         if not np.isfinite(self.measured):
             return False
         if self.kind == "max":
@@ -91,15 +92,19 @@ class Check:
 
 @dataclasses.dataclass(frozen=True)
 class ValidationReport:
+    """Every check of a :func:`validate` run, the config it validated and its wall seconds."""
+
     checks: tuple[Check, ...]
     config: ShakeConfig
     seconds: float
 
     @property
     def passed(self) -> bool:
+        """Every check passed."""
         return all(c.passed for c in self.checks)
 
     def to_dict(self) -> dict:
+        """JSON-ready: the checks, the validated scene settings, the seconds."""
         return {"passed": self.passed, "checks": [c.to_dict() for c in self.checks],
                 "scene": dataclasses.asdict(self.config.scene),
                 "seconds": round(self.seconds, 2)}
@@ -115,40 +120,43 @@ class ValidationReport:
         return "\n".join(rows)
 
 
+def _largest_held(name: str, holds, expected: float, tolerance: float, unit: str,
+                  detail: str) -> Check:
+    """The largest load for which ``holds(load)`` is true (:func:`rigs.largest_held`, a
+    bisection around ``expected``), checked against ``expected``."""
+    return Check(name, rigs.largest_held(holds, expected), expected, tolerance, unit,
+                 detail=detail)
+
+
 def pinch_checks(config: ShakeConfig) -> list[Check]:
+    """``pinch_static`` and ``pinch_accel`` (module docstring), with ``config``'s physics."""
     settings, pad = config.scene, rigs.Pad.barrett_distal()
     accel, _ = shake_peak(config)
-    checks = []
-    for name, a in (("pinch_static", 0.0), ("pinch_accel", accel)):
-        for mu in PINCH_MU:
-            for force in PINCH_FORCES:
-                expected = 2.0 * mu * force / (rigs.GRAVITY + a)
-                held = rigs.largest_held(
-                    lambda m, mu=mu, force=force, a=a: rigs.pinch_slip(
-                        settings, mu, force, m, pad, a) < HELD_SLIP, expected)
-                checks.append(Check(
-                    f"{name} mu={mu:g} F={force:g}N", held, expected, 0.10, "kg",
-                    detail=f"heaviest box held (slip < {1000 * HELD_SLIP:g} mm) against "
-                    f"2 mu F / (g + a), a = {a:.2f} m/s^2"))
-    return checks
+    return [_largest_held(
+        f"{name} mu={mu:g} F={force:g}N",
+        lambda m, mu=mu, force=force, a=a: rigs.pinch_slip(settings, mu, force, m, pad, a)
+        < HELD_SLIP, 2.0 * mu * force / (rigs.GRAVITY + a), 0.10, "kg",
+        f"heaviest box held (slip < {1000 * HELD_SLIP:g} mm) against 2 mu F / (g + a), "
+        f"a = {a:.2f} m/s^2")
+        for name, a in (("pinch_static", 0.0), ("pinch_accel", accel))
+        for mu in PINCH_MU for force in PINCH_FORCES]
 
 
 def twist_checks(config: ShakeConfig) -> list[Check]:
+    """``twist`` (module docstring), with ``config``'s physics."""
     settings, pad = config.scene, rigs.Pad.barrett_distal()
-    checks = []
-    for force in PINCH_FORCES:
-        expected = 2.0 * rigs.TORSIONAL_FRICTION * force
-        held = rigs.largest_held(
-            lambda tq, force=force: rigs.twist_rotation(settings, 0.6, force, tq, pad)
-            < HELD_ROTATION, expected)
-        checks.append(Check(
-            f"twist F={force:g}N", held, expected, 0.20, "N m",
-            detail=f"largest torque turning the box under {HELD_ROTATION:g} deg against "
-            f"2 mu_t F, mu_t = {rigs.TORSIONAL_FRICTION:g} m"))
-    return checks
+    return [_largest_held(
+        f"twist F={force:g}N",
+        lambda tq, force=force: rigs.twist_rotation(settings, 0.6, force, tq, pad)
+        < HELD_ROTATION, 2.0 * rigs.TORSIONAL_FRICTION * force, 0.20, "N m",
+        f"largest torque turning the box under {HELD_ROTATION:g} deg against 2 mu_t F, "
+        f"mu_t = {rigs.TORSIONAL_FRICTION:g} m")
+        for force in PINCH_FORCES]
 
 
 def hand_checks(config: ShakeConfig) -> list[Check]:
+    """The Barrett's checks (``hand_creep``, ``hand_accel_lag``, ``hand_twist_lag``,
+    ``fingertip_force``, ``closing_time``), with ``config``'s physics."""
     accel, speed = shake_peak(config)
     twist_accel, twist_speed = twist_peak(config)
     held = rigs.hand_hold(config.scene, accel=accel, speed=speed, twist_accel=twist_accel,

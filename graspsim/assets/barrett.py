@@ -1,0 +1,16 @@
+"""The Barrett hand's named numbers, importable without MuJoCo (the metrics use them): its
+fingers and its joint limits, as ``models/barrett/barrett.xml`` sets them (tests/test_hand.py
+checks them against the compiled model; reference/barrett-hand.md gives their source).
+"""
+
+from __future__ import annotations
+
+import math
+
+#: The fingers: F1 and F2 on the spread knuckles, F3 the thumb.
+FINGERS: tuple[str, ...] = ("f1", "f2", "f3")
+
+#: Joint limits, rad: the spread (both knuckles), each finger's proximal and distal joint.
+SPREAD_LIMIT: tuple[float, float] = (0.0, math.pi)
+PROXIMAL_LIMIT: tuple[float, float] = (0.0, 2.44)
+DISTAL_LIMIT: tuple[float, float] = (0.0, 0.84)
