@@ -31,7 +31,7 @@ import json
 import numbers
 from pathlib import Path
 
-from graspsim.errors import ConfigError, check_kind, whole_number
+from graspsim.errors import ConfigError, check_kind, refuse_unknown_keys, whole_number
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.sampling import SamplerConfig
 from graspsim.sim.scene import SceneSettings
@@ -291,10 +291,7 @@ def load_config(path: str | Path) -> GenerateConfig:
 
 
 def _known_keys(where: str, cls, table: dict) -> None:
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(table) - known)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {unknown}; known keys are {sorted(known)}")
+    refuse_unknown_keys(table, cls, "key(s)", where=where)
 
 
 def _check_types(where: str, cls, table: dict) -> None:
