@@ -12,7 +12,7 @@ import pytest
 from graspsim.cli import main
 from graspsim.learn.active import TestPlanner, passing_count
 from graspsim.learn.active_replay import coverage_ratio, replay_records
-from graspsim.learn.guarantee import precision_lower_bound
+from graspsim.learn.guarantee import fixed_sequence_test, precision_lower_bound
 from graspsim.learn.synthetic import make_surrogate_grasps
 
 
@@ -82,19 +82,23 @@ def test_active_certifies_more_than_random_on_a_known_pool():
     assert covered["active"] >= 1.5 * covered["random"] and covered["active"] >= 30
 
 
+@pytest.mark.parametrize("with_features", [False, True])
 @pytest.mark.parametrize("strategy", ["active", "random"])
-def test_the_certified_region_is_below_target_at_most_delta_of_the_time(strategy):
+def test_the_certified_region_is_below_target_at_most_delta_of_the_time(strategy, with_features):
     """Leaves of true precision 0.97 and 0.8 (labels drawn afresh each run): a certified region
     mixing them can fall below 0.9; over 300 runs the share of certified regions whose true
     precision is below the target stays within delta (plus three binomial errors), although
-    the active plan chooses its exploration tests by their labels."""
+    the active plan chooses its exploration tests by their labels, and (with features) ranks
+    the leaves by a model fitted on those labels."""
     levels = np.array([0.97, 0.97, 0.8, 0.8, 0.8, 0.97, 0.8, 0.8])
     runs, violations = 300, 0
     for seed in range(runs):
         rng = np.random.default_rng([seed, 7])
         leaves, predicted, truth = _pool(levels, 40, rng)
-        cert = TestPlanner(leaves, predicted, budget=120, strategy=strategy,
-                           random_state=seed).run(lambda idx, t=truth: t[idx])
+        features = (levels[leaves] + rng.normal(0.0, 0.05, len(leaves)))[:, None] \
+            if with_features else None
+        cert = TestPlanner(leaves, predicted, budget=120, strategy=strategy, random_state=seed,
+                           features=features).run(lambda idx, t=truth: t[idx])
         if cert.leaf_accepted.any():
             violations += levels[cert.leaf_accepted].mean() < 0.9
     assert violations / runs <= 0.1 + 3 * np.sqrt(0.1 * 0.9 / runs)
@@ -113,6 +117,71 @@ def test_planner_refuses_bad_parameters():
     planner.next_batch()
     with pytest.raises(RuntimeError, match="record the last exploration batch"):
         planner.next_batch()
+
+
+def test_the_sequence_starts_where_the_region_holds_enough_tests():
+    """The fixed-sequence test skips the prefixes below ``start``: one miss among the first
+    leaf's 25 tests no longer ends the sequence before the region's 100 tests are pooled."""
+    order = np.arange(4)
+    n = np.array([25, 25, 25, 25])
+    tp = np.array([24, 25, 25, 25])  # a miss in the first leaf
+    assert fixed_sequence_test(order, tp, n, 0.9, 0.1) == (0, 0.0, 1)
+    prefix, bound, tested = fixed_sequence_test(order, tp, n, 0.9, 0.1, start=3)
+    assert (prefix, tested) == (4, 2) and bound == pytest.approx(
+        float(precision_lower_bound(99, 100, 0.1)))
+    # the planner starts at the smallest prefix of its candidate region holding 70% of the
+    # region's certification tests
+    leaves, predicted, truth = _pool([1.0, 0.95, 0.9, 0.95, 1.0, 0.9], 40,
+                                     np.random.default_rng(0))
+    planner = TestPlanner(leaves, predicted, budget=120, random_state=0)
+    cert = planner.run(lambda idx: truth[idx])
+    tp_cert, n_cert = planner._counts("certify")
+    order = cert.leaf_order
+    cum = np.cumsum(n_cert[order[:planner.candidate_leaves]])
+    start = int(np.argmax(cum >= 0.7 * cum[-1])) + 1
+    assert planner.candidate_leaves >= 2 and start > 1
+    expected = fixed_sequence_test(order, tp_cert, n_cert, 0.9, 0.1,
+                                   max_prefix=planner.candidate_leaves, start=start)
+    assert (int(cert.leaf_accepted.sum()), cert.bound) == expected[:2]
+
+
+def test_a_features_model_ranks_the_leaves_no_test_has_reached():
+    """Truth rises with a feature; after exploration, leaves without a test are ranked by the
+    model fitted on the tested ones, so the best untested leaf comes before the worst."""
+    rng = np.random.default_rng(3)
+    levels = np.linspace(0.3, 1.0, 12)
+    leaves, predicted, truth = _pool(levels, 30, rng)
+    x = (levels[leaves] + rng.normal(0.0, 0.02, len(leaves)))[:, None]
+    planner = TestPlanner(leaves, predicted, budget=80, random_state=1, features=x)
+    while True:
+        batch, role = planner.next_batch()
+        if role == "certify" or not len(batch):
+            break
+        planner.record(batch, truth[batch])
+    tp, n = planner._counts("explore")
+    prior = planner._feature_prior()
+    assert prior is not None and np.corrcoef(prior, levels)[0, 1] > 0.9
+    untested = np.flatnonzero(n == 0)
+    if len(untested) >= 2:
+        rank = {leaf: i for i, leaf in enumerate(planner.ranking())}
+        best, worst = untested[np.argmax(levels[untested])], untested[np.argmin(levels[untested])]
+        assert rank[best] < rank[worst]
+    blind = TestPlanner(leaves, predicted, budget=80, random_state=1)
+    assert blind._feature_prior() is None
+    with pytest.raises(ValueError, match="features must be"):
+        TestPlanner(leaves, predicted, budget=80, features=x[:5])
+
+
+def test_active_certifies_a_quarter_more_than_random_on_the_half_trusted_table():
+    """Issue 14's criterion at one budget on the table whose surrogate is right in half of the
+    space (the README's 100-repeat figures: 2.2x at 300 tests, 5-95% 1.9-2.7)."""
+    grasps = make_surrogate_grasps(1500, seed=1)
+    records = replay_records(grasps, surrogate="energy_contact", threshold=30.0,
+                             budgets=(300,), repeats=12, classifier="local_lr")
+    ratio = coverage_ratio(records, 300, "active", "random")
+    assert ratio["ratio"] is not None and ratio["ratio"] >= 1.25
+    active = next(r for r in records if r["strategy"] == "active")
+    assert active["precision"] > 0.9
 
 
 def test_replay_on_the_half_trusted_table():

@@ -21,15 +21,23 @@ stages:
    expected half-observation, so a batch spreads over leaves). The ranking is refitted after each
    batch; within a leaf the grasp is drawn uniformly.
 2. **Certification** (the rest of the budget, drawn at once and handed out in batches). The
-   leaves are ranked by the exploration tests (smoothed precision, as the guaranteed filter
-   ranks them); ``"active"`` then picks the candidate region ``S_K`` (a prefix) that maximises
-   the expected certified coverage ``W_K P(pass_K)`` under the exploration estimate of its pooled
-   precision, and draws the certification tests *at random inside it* (from the certification
-   part): a leaf with probability proportional to its predicted successes ``w_l`` (the pool's
-   label-free estimate of the region's make-up), then a grasp uniformly among that leaf's
-   untested predicted successes. The
+   leaves are ranked by the exploration tests: by the smoothed precision of their counts, as
+   the guaranteed filter ranks them, or, given the pool's ``features``, by
+   ``(TP + s m) / (n + s)``, where ``m`` is the mean success probability that a logistic
+   regression of the exploration tests' truth on the features gives the leaf's predicted
+   successes and ``s = prior_strength`` (10 pseudo-tests): the model carries what the tested
+   leaves say to the leaves no test reached. ``"active"`` then picks the candidate region
+   ``S_K`` (a prefix) that maximises the expected certified coverage ``W_K P(pass_K)`` under
+   the exploration estimate of its pooled precision, and draws the certification tests *at
+   random inside it* (from the certification part): a leaf with probability proportional to
+   its predicted successes ``w_l`` (the pool's label-free estimate of the region's make-up),
+   then a grasp uniformly among that leaf's untested predicted successes. The baselines draw
+   theirs first and then pick ``S_K`` the same way, from the tests they drew. The
    fixed-sequence test of the guaranteed filter runs on these tests over the prefixes of
-   ``S_K``. Tests that ``S_K`` has no room for stay unspent (reported).
+   ``S_K``, starting at the smallest prefix that holds ``start_fraction`` (70%) of ``S_K``'s
+   certification tests: a prefix of a few leaves holds too few tests for its bound to pass
+   (22 of 22 are needed for 0.9 at delta 0.1), and its one miss would end the sequence before
+   the region is pooled. Tests that ``S_K`` has no room for stay unspent (reported).
 
 Why the certificate holds: the certification tests are chosen without looking at any
 certification label, and they are (approximately, see below) a random sample of the region's
@@ -38,7 +46,10 @@ predicted successes, which is what the Clopper-Pearson bound assumes; a uniform 
 tests stay valid. The exploration tests, which are *not* a random sample, never enter a bound:
 this is the "certify on a randomly drawn part" design, with the random part drawn inside the
 region the chosen part found. Assumptions: the pool is a random sample of the grasps the
-certificate speaks for (its leaf shares stand for theirs); a leaf whose untested grasps run out
+certificate speaks for (its leaf shares stand for theirs); the ranking, the candidate region
+and the starting prefix use the exploration tests and the *number* of certification tests per
+leaf, never a certification outcome, so they are label-free choices of the hypotheses that
+the test then checks; a leaf whose untested grasps run out
 during the draw drops out and the others are renormalised (an approximation when the region is
 small against the certification budget).
 
@@ -64,6 +75,13 @@ from graspsim.learn.guarantee import (
 from graspsim.learn.kdtree import KDTreePartition
 
 STRATEGIES: tuple[str, ...] = ("active", "random", "random_positive")
+#: Pseudo-tests of the features model's prior in a leaf's ranking score (0: counts only).
+PRIOR_STRENGTH = 10.0
+#: Fewest exploration tests (of predicted successes) the features model is fitted on.
+MIN_PRIOR_TESTS = 10
+#: The fixed-sequence test starts at the smallest prefix of the candidate region holding this
+#: share of the region's certification tests.
+START_FRACTION = 0.7
 ROLES: tuple[str, ...] = ("explore", "certify")
 
 
@@ -113,17 +131,37 @@ class TestPlanner:
         from the rest, so it never uses up the grasps certification needs.
     strategy : one of :data:`STRATEGIES`
     random_state : int or sequence of int
+    features : (n, d) float, optional
+        The pool's features, for the ranking's logistic-regression prior (without them the
+        ranking uses the counts alone).
+    prior_strength : float >= 0
+        Pseudo-tests of that prior in a leaf's score (:data:`PRIOR_STRENGTH`; 0: counts only).
+    start_fraction : float in [0, 1]
+        Share of the candidate region's certification tests the first tested prefix holds
+        (:data:`START_FRACTION`; 0: the first prefix with enough tests, as the guaranteed
+        filter does).
     """
 
     __test__ = False  # not a pytest class, despite its name
 
     def __init__(self, leaves, predicted, *, budget: int, n_leaves: int | None = None,
                  target: float = 0.9, delta: float = 0.1, batch_size: int = 50,
-                 certify_fraction: float = 0.5, strategy: str = "active", random_state=0):
+                 certify_fraction: float = 0.5, strategy: str = "active", random_state=0,
+                 features=None, prior_strength: float = PRIOR_STRENGTH,
+                 start_fraction: float = START_FRACTION):
         self.leaves = np.asarray(leaves, dtype=np.intp)
         self.predicted = np.asarray(predicted, dtype=bool)
         if self.leaves.ndim != 1 or self.leaves.shape != self.predicted.shape:
             raise ValueError("leaves and predicted must be 1-D arrays of one length")
+        self.features = None if features is None else np.asarray(features, dtype=np.float64)
+        if self.features is not None and (self.features.ndim != 2
+                                          or len(self.features) != len(self.leaves)):
+            raise ValueError("features must be (n, d), one row per pool grasp")
+        if not isinstance(prior_strength, numbers.Real) or prior_strength < 0:
+            raise ValueError(f"prior_strength must be a number >= 0, got {prior_strength!r}")
+        if not isinstance(start_fraction, numbers.Real) or not 0.0 <= start_fraction <= 1.0:
+            raise ValueError(f"start_fraction must be a number in [0, 1], got {start_fraction!r}")
+        self.prior_strength, self.start_fraction = float(prior_strength), float(start_fraction)
         self.n_leaves = int(self.leaves.max()) + 1 if n_leaves is None else int(n_leaves)
         if strategy not in STRATEGIES:
             raise ValueError(f"unknown strategy {strategy!r}; choose from {list(STRATEGIES)}")
@@ -208,15 +246,48 @@ class TestPlanner:
         return tp, n
 
     def ranking(self) -> np.ndarray:
-        """Leaves, most promising first, by the exploration tests."""
-        return rank_leaves(*self._counts("explore"))
+        """Leaves, most promising first, by the exploration tests: each leaf's precision
+        estimate ``(TP + s m) / (n + s)``, where ``m`` is the mean probability of success that a
+        logistic regression of the exploration tests' truth on the features gives the leaf's
+        predicted successes and ``s`` is ``prior_strength`` (without features, or before the
+        tests hold both outcomes, the smoothed precision of the counts alone)."""
+        tp, n = self._counts("explore")
+        prior = self._feature_prior()
+        if prior is None:
+            return rank_leaves(tp, n)
+        score = (tp + self.prior_strength * prior) / (n + self.prior_strength)
+        return np.lexsort((-n, -score))
+
+    def _feature_prior(self) -> np.ndarray | None:
+        """Per leaf, the mean predicted probability of success of its predicted successes from
+        a logistic regression of the exploration tests' truth on the features; None when there
+        are no features, no prior weight or too few tests of both outcomes."""
+        rows = self.tested & (self.role == "explore") & self.predicted
+        if self.features is None or self.prior_strength == 0:
+            return None
+        y = self.truth[rows]
+        if rows.sum() < MIN_PRIOR_TESTS or y.min() == y.max():
+            return None
+        from sklearn.linear_model import LogisticRegression
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        model = make_pipeline(StandardScaler(), LogisticRegression()).fit(self.features[rows], y)
+        probability = model.predict_proba(self.features[self.predicted])[:, 1]
+        leaves = self.leaves[self.predicted]
+        total = np.bincount(leaves, weights=probability, minlength=self.n_leaves)
+        return total / np.maximum(self.weight, 1)
 
     def certify(self) -> Certificate:
         """The certified region from the certification tests recorded so far."""
         order = self.ranking() if self._order is None else self._order
         tp, n = self._counts("certify")
+        cum_n = np.cumsum(n[order[:self.candidate_leaves]])
+        start = 1
+        if len(cum_n) and cum_n[-1] > 0:  # label-free: counts of tests, not their outcomes
+            start = int(np.searchsorted(cum_n, self.start_fraction * cum_n[-1] - 1e-9)) + 1
         prefix, bound, _ = fixed_sequence_test(order, tp, n, self.target, self.delta,
-                                               max_prefix=self.candidate_leaves)
+                                               max_prefix=self.candidate_leaves, start=start)
         accepted = np.zeros(self.n_leaves, dtype=bool)
         accepted[order[:prefix]] = True
         return Certificate(accepted, bound, order, self.candidate_leaves)
@@ -261,8 +332,11 @@ class TestPlanner:
     def _certification_draw(self) -> np.ndarray:
         self._order = self.ranking()
         if self.strategy != "active":
-            self.candidate_leaves = self.n_leaves
-            return self._uniform(self.n_certify, "certify", self.strategy == "random_positive")
+            picks = self._uniform(self.n_certify, "certify", self.strategy == "random_positive")
+            drawn = np.bincount(self.leaves[picks[self.predicted[picks]]],
+                                minlength=self.n_leaves)
+            self.candidate_leaves = self._candidate_prefix(self._order, drawn)
+            return picks
         self.candidate_leaves = self._candidate_prefix(self._order)
         region = self._order[:self.candidate_leaves]
         left = np.bincount(self.leaves[self._untested("certify", True)],
@@ -278,16 +352,23 @@ class TestPlanner:
             left[leaf] -= 1
         return np.asarray(picks, dtype=np.intp)
 
-    def _candidate_prefix(self, order: np.ndarray) -> int:
-        """Prefix length maximising the expected certified coverage ``W_K P(pass_K)``."""
+    def _candidate_prefix(self, order: np.ndarray, drawn: np.ndarray | None = None) -> int:
+        """Prefix length maximising the expected certified coverage ``W_K P(pass_K)``, with
+        ``P(pass_K)`` from the exploration estimate of the prefix's pooled precision and its
+        certification tests: ``drawn`` per leaf when they are drawn already (the random
+        strategies), else as many as the prefix has room for (active draws inside it)."""
         tp, n = self._counts("explore")
-        left = np.bincount(self.leaves[self._untested("certify", True)], minlength=self.n_leaves)
         cum_w = np.cumsum(self.weight[order])
         cum_p = (np.cumsum(tp[order]) + 1.0) / (np.cumsum(n[order]) + 2.0)
-        cum_left = np.cumsum(left[order])
+        if drawn is None:
+            left = np.bincount(self.leaves[self._untested("certify", True)],
+                               minlength=self.n_leaves)
+            cum_draws = np.minimum(self.n_certify, np.cumsum(left[order]))
+        else:
+            cum_draws = np.cumsum(drawn[order])
         best, best_value = 1, -1.0
         for k in range(len(order)):
-            draws = int(min(self.n_certify, cum_left[k]))
+            draws = int(cum_draws[k])
             need = passing_count(draws, self.target, self.delta)
             value = cum_w[k] * (binom.sf(need - 1, draws, cum_p[k]) if need <= draws else 0.0)
             if value > best_value + 1e-12:
@@ -327,4 +408,5 @@ def pool_planner(features, surrogate_values, *, threshold: float, higher_is_succ
         predicted = model.predict_proba(X)[:, 1] >= prediction_cutoff
     partition = KDTreePartition(bin_size=bin_size).fit(X)
     return TestPlanner(partition.apply(X), predicted, budget=budget,
-                       n_leaves=partition.n_leaves_, random_state=random_state, **planner)
+                       n_leaves=partition.n_leaves_, random_state=random_state, features=X,
+                       **planner)

@@ -70,7 +70,8 @@ def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                 planner = TestPlanner(leaves_pool, pred_pool, budget=int(b),
                                       n_leaves=partition.n_leaves_, target=target, delta=delta,
                                       batch_size=batch_size, certify_fraction=certify_fraction,
-                                      strategy=name, random_state=[seed, repeat, int(b), k])
+                                      strategy=name, random_state=[seed, repeat, int(b), k],
+                                      features=X_pool)
                 certificate = planner.run(truth_pool.__getitem__)
                 accept = certificate.accept(leaves_held, pred_held)
                 runs[(name, int(b))].append(((int(accept.sum()),

@@ -74,7 +74,7 @@ def rank_leaves(true_positive, n_predicted) -> np.ndarray:
 
 
 def fixed_sequence_test(order, true_positive, n_predicted, target: float, delta: float,
-                        max_prefix: int | None = None) -> tuple[int, float, int]:
+                        max_prefix: int | None = None, start: int = 1) -> tuple[int, float, int]:
     """Learn-then-Test's fixed-sequence test of the nested regions ``order[:1], order[:2], ...``.
 
     ``true_positive``, ``n_predicted``: ``(n_leaves,)`` counts of the *testing* data, which must
@@ -82,8 +82,9 @@ def fixed_sequence_test(order, true_positive, n_predicted, target: float, delta:
     certify (:func:`min_predictions`) or that add no testing prediction are skipped (label-free
     choices); the rest are tested in order at level ``delta`` until the first whose Clopper-Pearson
     bound is below ``target``. Only the first ``max_prefix`` leaves are considered (all by
-    default). Returns ``(accepted prefix length, its bound, regions tested)``; ``(0, 0.0, k)``
-    when nothing is certified.
+    default), and only the prefixes of at least ``start`` leaves (a label-free choice too: it
+    must not look at the testing data's outcomes). Returns ``(accepted prefix length, its
+    bound, regions tested)``; ``(0, 0.0, k)`` when nothing is certified.
     """
     order = np.asarray(order, dtype=np.intp)
     if max_prefix is not None:
@@ -94,7 +95,7 @@ def fixed_sequence_test(order, true_positive, n_predicted, target: float, delta:
     first = min_predictions(target, delta)
     accepted_prefix, bound, tested = 0, 0.0, 0
     for k in range(len(order)):
-        if cum_n[k] < first or (k > 0 and cum_n[k] == cum_n[k - 1]):
+        if k + 1 < start or cum_n[k] < first or (k > 0 and cum_n[k] == cum_n[k - 1]):
             # too few predictions for any bound to reach the target, or a leaf that adds no
             # testing prediction (the region stays the first prefix with that evidence)
             continue

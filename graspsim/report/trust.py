@@ -270,9 +270,10 @@ def active_markdown(active: dict | None) -> list[str]:
              f"The test planner (`graspsim active`, {active['classifier']}, "
              f"{active['repeats']} held-out thirds): a budget of shake-tested grasps is spent on "
              "the other two thirds, half to rank the kd-tree leaves (active: where a leaf's "
-             "membership of the region is most uncertain), half drawn at random inside the "
-             "region to certify it; random choice and random choice among the predicted "
-             "successes run with the same budget and the same certification. Coverage is the "
+             "membership of the region is most uncertain; the ranking adds a logistic-"
+             "regression prior on the features), half drawn at random inside the region to "
+             "certify it; random choice and random choice among the predicted successes run "
+             "with the same budget, ranking and certification. Coverage is the "
              "held-out share accepted; precision is measured on the held-out grasps.", ""]
     lines += active_table(active["records"], active["ratios"])
     lines += ["", f"![Coverage against tests spent](figures/{png.name})", "",
