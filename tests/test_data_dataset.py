@@ -20,7 +20,7 @@ from graspsim.data import (
     run_task,
 )
 from graspsim.data.dataset import JOURNAL, JOURNAL_DIR, MANIFEST, DatasetDirError, DatasetStore
-from graspsim.data.progress import summarize
+from graspsim.data.summary import summarize
 from graspsim.learn.dataset import read_grasps
 
 

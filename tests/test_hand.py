@@ -19,13 +19,11 @@ from graspsim.assets.hand import (
     SCENE_XML,
     BarrettHand,
     WristSingularityError,
-    euler_xyz_to_mat,
-    mat_to_euler_xyz,
-    pose_matrix,
 )
 from graspsim.assets.hand_measure import warnings_raised
 from graspsim.assets.kinematics import VIRTUAL_CONTACT_SITES, HandKinematics
 from graspsim.cli import main
+from graspsim.rotations import euler_xyz_to_mat, mat_to_euler_xyz, pose_matrix
 
 
 def _rz(t):

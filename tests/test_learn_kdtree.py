@@ -36,7 +36,7 @@ def test_median_point_goes_right_and_dimensions_cycle():
     assert tree.pivot_[0] == 5.0
 
 
-def test_node_of_exactly_max_points_is_split():
+def test_node_of_exactly_bin_size_points_is_split():
     # The pseudocode's "|x| < maxPoints" is a leaf, so a node of maxPoints points is split.
     X = np.array([[0.0], [1.0], [2.0], [3.0]])
     assert leaves(KDTreePartition(bin_size=4).fit(X)) == [[0, 1], [2, 3]]
@@ -103,7 +103,7 @@ def test_standardising_does_not_change_the_partition():
 
 
 @pytest.mark.parametrize("bad", [1, 0, 2.5, True, "30"])
-def test_bad_max_points_is_refused(bad):
+def test_bad_bin_size_is_refused(bad):
     with pytest.raises(ValueError, match="bin_size"):
         KDTreePartition(bin_size=bad).fit(EIGHT)
 

@@ -19,8 +19,9 @@ from graspsim.data.generate import generate
 from graspsim.schema import METRIC_NAMES
 from graspsim.scoring import score
 from graspsim.sim import Grasp, GraspError, ShakeConfig, TrialRunner, shake, shake_scene
+from graspsim.sim.config import SamplerConfig
 from graspsim.sim.grasp import reference_grasp, reference_grasps
-from graspsim.sim.sampling import SamplerConfig, grasp_sampler
+from graspsim.sim.sampling import grasp_sampler
 
 OBJECTS = ("cd_case", "cereal_box", "coil", "pitcher", "remote", "soap_dispenser", "soda_can",
            "water_bottle", "martini_glass")

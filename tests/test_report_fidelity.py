@@ -7,7 +7,7 @@ import pyarrow as pa
 import pytest
 
 from graspsim.report import fidelity, gallery
-from graspsim.sim.grasp import mat_to_quat
+from graspsim.rotations import mat_to_quat
 
 
 def _quat_with_approach(approach) -> np.ndarray:

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from sklearn.metrics import roc_curve
 
-from graspsim.jsonfile import json_ready
 from graspsim.learn import (
     ExperimentConfig,
     make_surrogate_grasps,
@@ -66,12 +65,6 @@ def test_markdown_csv_and_json_forms(result):
         assert float(rows[1]["precision_threshold"]) == 0.5
         parsed = json.loads(json.dumps(table.to_json(), allow_nan=False))
         assert parsed["rows"][0]["precision_threshold"] is None
-
-
-def test_json_ready_turns_nan_into_null():
-    assert json_ready({"a": float("nan"), "b": [np.float64(1.5), np.int64(2)]}) == {
-        "a": None, "b": [1.5, 2]
-    }
 
 
 def test_tpr_at_fpr_agrees_with_sklearns_roc_curve():

@@ -8,11 +8,11 @@ import pytest
 import graspsim
 from graspsim.assets import objects
 from graspsim.assets.kinematics import BODIES, VIRTUAL_CONTACT_SITES, HandKinematics
+from graspsim.rotations import quat_to_mat
 from graspsim.schema import ENERGY_NAMES, METRIC_NAMES
 from graspsim.scoring import GraspNotClosedError, ScoringError, score, score_closed
 from graspsim.scoring.batch import batch_energies, sample_hand_states, virtual_contact_state
 from graspsim.sim import ClosedGrasp, Grasp, reference_grasp, reference_grasps
-from graspsim.sim.grasp import quat_to_mat
 
 KIN = HandKinematics.default()
 NAMES = objects.builtin_names()

@@ -10,8 +10,9 @@ import trimesh
 from graspsim.errors import ConfigError
 from graspsim.sim import ShakeConfig, TrialRunner, check_grasp, plausible, shake_scene
 from graspsim.sim.closed import ClosedGrasp
+from graspsim.sim.config import SPREAD_PRESET_KEYS, SamplerConfig
 from graspsim.sim.grasp import Grasp
-from graspsim.sim.sampling import SPREAD_PRESET_KEYS, GraspSampler, SamplerConfig, SamplingError
+from graspsim.sim.sampling import GraspSampler, SamplingError
 
 
 def _sampler(name, **config):

@@ -1,6 +1,7 @@
 """The Barrett hand's named numbers, importable without MuJoCo (the metrics use them): its
-fingers and its joint limits, as ``models/barrett/barrett.xml`` sets them (tests/test_hand.py
-checks them against the compiled model; reference/barrett-hand.md gives their source).
+fingers, its joint limits and its full-closing finger command, as ``models/barrett/barrett.xml``
+sets them (tests/test_hand.py checks the limits against the compiled model;
+reference/barrett-hand.md gives their source).
 """
 
 from __future__ import annotations
@@ -14,3 +15,5 @@ FINGERS: tuple[str, ...] = ("f1", "f2", "f3")
 SPREAD_LIMIT: tuple[float, float] = (0.0, math.pi)
 PROXIMAL_LIMIT: tuple[float, float] = (0.0, 2.44)
 DISTAL_LIMIT: tuple[float, float] = (0.0, 0.84)
+#: Finger command that closes a finger fully with full squeeze (the top of its ctrlrange).
+FINGER_CLOSE = 2.5

@@ -42,6 +42,7 @@ import numpy as np
 
 from graspsim.assets.barrett import (  # noqa: F401  (re-exported: the hand's public face)
     DISTAL_LIMIT,
+    FINGER_CLOSE,
     FINGERS,
     PROXIMAL_LIMIT,
     SPREAD_LIMIT,
@@ -61,11 +62,6 @@ from graspsim.assets.mounted import (  # noqa: F401  (re-exported: the hand's pu
 )
 from graspsim.errors import GraspsimError
 from graspsim.paths import MODELS_DIR
-from graspsim.rotations import (  # noqa: F401  (re-exported: the wrist's angles and poses)
-    euler_xyz_to_mat,
-    mat_to_euler_xyz,
-    pose_matrix,
-)
 
 BARRETT_DIR: Path = MODELS_DIR / "barrett"
 BARRETT_XML: Path = BARRETT_DIR / "barrett.xml"
@@ -76,8 +72,6 @@ PROXIMAL_JOINTS = tuple(f"{f}_prox" for f in FINGERS)
 DISTAL_JOINTS = tuple(f"{f}_dist" for f in FINGERS)
 ACTUATORS = WRIST_JOINTS + ("spread",) + FINGERS
 
-#: Finger command that closes a finger fully with full squeeze (the top of the ctrlrange).
-FINGER_CLOSE = 2.5
 #: Distal/proximal ratio while a finger closes freely (GraspIt!'s d/3 coupling).
 COUPLING_RATIO = 1.0 / 3.0
 #: Finger closure tendon: closure = 0.9 proximal + 0.3 distal (barrett.xml, README log 8).

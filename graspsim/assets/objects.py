@@ -192,7 +192,7 @@ def load(name_or_path: str | os.PathLike) -> ObjectModel:
             f"{text!r} is a mesh file, not a built object: build it first with "
             f"'graspsim objects build {text} --mass KG'")
     if text in CATALOG:
-        return build(text)[0]
+        return build(text, grids=False)[0]  # grids: built by `objects build`, else on first query
     user = user_objects_dir() / text
     if (user / "object.json").is_file():
         return read_object(user)

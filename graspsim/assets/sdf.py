@@ -239,18 +239,20 @@ def build_grids(mesh: trimesh.Trimesh, exact: MeshDistance | None = None
 
 
 def load_or_build_grids(mesh: trimesh.Trimesh, folder: Path | None, name: str = "mesh",
-                        read: bool = True) -> tuple[dict[str, SignedDistanceGrid] | None, bool]:
+                        read: bool = True, exact=None
+                        ) -> tuple[dict[str, SignedDistanceGrid] | None, bool]:
     """The grids of ``mesh`` from the first of :func:`grid_files` whose key matches, else built
     and written to the first of them that can be written (atomically; none writable: kept in
     memory only). Returns (grids, cached); with ``read=False`` a matching file is only checked,
-    and grids is None when it was there."""
+    and grids is None when it was there. exact : a callable giving the mesh's MeshDistance,
+    called only when the grids are built (so a caller that needs one anyway builds it once)."""
     key = grid_key(mesh)
     paths = grid_files(folder, name, key)
     for path in paths:
         grids = _stored(path, key, read)
         if grids is not None:
             return (grids if read else None), True
-    grids = build_grids(mesh)
+    grids = build_grids(mesh, exact() if exact is not None else None)
     for path in paths:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)

@@ -1,8 +1,9 @@
 """``graspsim score --object NAME (--grasp FILE | --reference NAME) [--json]``.
 
 Close the hand on a grasp as a shake trial does, then print the four GraspIt! energies (contact in
-mm, potential_quality, guided_potential_quality, autograsp_quality), the 6-D L1 epsilon and volume
-of the real contacts, and the eleven metrics of the thesis' Table 3.1.
+mm, potential_quality, guided_potential_quality, autograsp_quality), the raw 6-D L1 epsilon
+(gws_epsilon, -1 without force closure) and volume of the real contacts, and the eleven
+metrics of the thesis' Table 3.1.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ def register(subparsers) -> None:
     """Add ``graspsim score`` to the command line."""
     p = add_command(
         subparsers, "score", cmd_score, __doc__,
-        help="close the hand on a grasp; print its energies, epsilon, volume and metrics")
+        help="close the hand on a grasp; print its energies, gws_epsilon, volume and metrics")
     add_grasp_arguments(p)
     add_json(p)
 

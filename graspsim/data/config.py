@@ -9,7 +9,7 @@
     trials = 10
     seed = 0
 
-    [sampler]                 # graspsim.sim.sampling.SamplerConfig (all optional)
+    [sampler]                 # graspsim.sim.config.SamplerConfig (all optional)
     [shake]                   # graspsim.sim.ShakeConfig (all optional)
     [shake.scene]             # graspsim.sim.SceneSettings (all optional)
     [plan]                    # PlanSettings (optional): shake only the grasps a planner picks
@@ -32,8 +32,7 @@ import numbers
 from pathlib import Path
 
 from graspsim.errors import ConfigError, check_kind, refuse_unknown_keys, whole_number
-from graspsim.sim.config import ShakeConfig
-from graspsim.sim.sampling import SamplerConfig
+from graspsim.sim.config import SamplerConfig, ShakeConfig
 from graspsim.sim.scene import SceneSettings
 from graspsim.tomlfile import read_toml
 

@@ -38,8 +38,7 @@ import numpy as np
 
 from graspsim.data.config import GenerateConfig
 from graspsim.errors import GraspsimError
-from graspsim.sim.config import ShakeConfig
-from graspsim.sim.sampling import SamplerConfig
+from graspsim.sim.config import SamplerConfig, ShakeConfig
 
 #: Environment for worker processes: one BLAS/OpenMP thread each (the parallelism is processes).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

@@ -2,8 +2,7 @@
 
 On a terminal the line is a bar redrawn in place (at most 5 times a second); elsewhere (a log
 file, CI) it is a plain line every ``log_every`` seconds, without carriage returns. The job's
-summary table lives in :mod:`graspsim.data.summary` (``summarize`` and ``format_summary`` are
-imported here too, for the callers of the older module).
+summary table lives in :mod:`graspsim.data.summary`.
 """
 
 from __future__ import annotations
@@ -13,10 +12,9 @@ import sys
 
 from tqdm import tqdm
 
-from graspsim.data.summary import format_summary, summarize
 from graspsim.schema import RECORD_STATUSES
 
-__all__ = ["Progress", "format_summary", "summarize"]
+__all__ = ["Progress"]
 
 #: Record statuses other than ok, counted after the rate when there are any.
 _FLAGGED = tuple(status for status in RECORD_STATUSES if status != "ok")

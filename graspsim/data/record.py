@@ -38,8 +38,8 @@ import math
 
 import pyarrow as pa
 
-from graspsim.assets.hand import FINGERS
-from graspsim.schema import (  # noqa: F401  (TRIAL_STATUSES re-exported)
+from graspsim.assets.barrett import FINGERS
+from graspsim.schema import (
     ENERGY_COLUMNS,
     METRIC_NAMES,
     RECORD_STATUSES,

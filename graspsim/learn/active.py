@@ -18,8 +18,8 @@ stages:
    uncertain, weighted by the coverage they hold: leaf ``l`` scores ``w_l q_l (1 - q_l)``, where
    ``w_l`` is its number of predicted successes in the pool and ``q_l = P(p_l >= target)`` under
    a Beta(1 + TP, 1 + FP) posterior of its precision (a point chosen in a batch counts as an
-   expected half-observation, so a batch spreads over leaves). The ranking is refitted after each
-   batch; within a leaf the grasp is drawn uniformly.
+   expected half-observation, so a batch spreads over leaves). The leaf scores are recomputed
+   after each batch; within a leaf the grasp is drawn uniformly.
 2. **Certification** (the rest of the budget, drawn at once and handed out in batches). The
    leaves are ranked by the exploration tests: by the smoothed precision of their counts, as
    the guaranteed filter ranks them, or, given the pool's ``features``, by
@@ -124,7 +124,7 @@ class TestPlanner:
     n_leaves : int, default ``leaves.max() + 1``
     target, delta : float in (0, 1)
     batch_size : int
-        Tests per batch (exploration refits after each).
+        Tests per batch (exploration recomputes its leaf scores after each).
     certify_fraction : float in (0, 1)
         Share of the budget kept for certification, and share of the pool (a seeded,
         label-free split, ``certify_part``) that certification draws from; exploration draws
@@ -255,8 +255,7 @@ class TestPlanner:
         prior = self._feature_prior()
         if prior is None:
             return rank_leaves(tp, n)
-        score = (tp + self.prior_strength * prior) / (n + self.prior_strength)
-        return np.lexsort((-n, -score))
+        return rank_leaves(tp, n, prior, self.prior_strength)
 
     def _feature_prior(self) -> np.ndarray | None:
         """Per leaf, the mean predicted probability of success of its predicted successes from
@@ -268,12 +267,13 @@ class TestPlanner:
         y = self.truth[rows]
         if rows.sum() < MIN_PRIOR_TESTS or y.min() == y.max():
             return None
-        from sklearn.linear_model import LogisticRegression
-        from sklearn.pipeline import make_pipeline
-        from sklearn.preprocessing import StandardScaler
+        from threadpoolctl import threadpool_limits
 
-        model = make_pipeline(StandardScaler(), LogisticRegression()).fit(self.features[rows], y)
-        probability = model.predict_proba(self.features[self.predicted])[:, 1]
+        from graspsim.learn.classifiers import GlobalLogisticRegression
+
+        with threadpool_limits(limits=1):  # as every fit here: a resumed plan replays it exactly
+            model = GlobalLogisticRegression().fit(self.features[rows], y)
+            probability = model.predict_proba(self.features[self.predicted])[:, 1]
         leaves = self.leaves[self.predicted]
         total = np.bincount(leaves, weights=probability, minlength=self.n_leaves)
         return total / np.maximum(self.weight, 1)

@@ -51,7 +51,8 @@ class LabelledGrasps:
     n_dropped : int
         Rows left out because a value was not finite (only with ``drop_nonfinite``).
     kept_rows : (n,) int or None
-        Positions in the source table of the rows kept (None: every row, in order).
+        Positions in the source table of the rows kept (:func:`grasps_from_columns` sets it;
+        None for a table made otherwise, such as the synthetic one).
     """
 
     features: np.ndarray

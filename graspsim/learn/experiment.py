@@ -114,11 +114,15 @@ def usable_thresholds(grasps: LabelledGrasps, config: ExperimentConfig
     return kept, dropped
 
 
-def supported_config(grasps: LabelledGrasps, config: ExperimentConfig
+def supported_config(grasps: LabelledGrasps, config: ExperimentConfig, warn=None
                      ) -> tuple[ExperimentConfig, dict[float, str]]:
     """``config`` less the energy thresholds ``grasps`` cannot support (:func:`usable_thresholds`)
-    and why each was left out; DatasetError when none is left."""
+    and why each was left out; DatasetError when none is left. ``warn(threshold, why)``, if
+    given, is told of each one left out first (also when none is left)."""
     kept, dropped = usable_thresholds(grasps, config)
+    for threshold, why in dropped.items():
+        if warn is not None:
+            warn(threshold, why)
     if not kept:
         raise DatasetError(
             "no energy threshold of " + str([f"{t:g}" for t in config.energy_thresholds])

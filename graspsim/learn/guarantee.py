@@ -62,15 +62,18 @@ def min_predictions(target: float, delta: float) -> int:
     return max(1, math.ceil(math.log(delta) / math.log(target))) if target > 0 else 1
 
 
-def rank_leaves(true_positive, n_predicted) -> np.ndarray:
+def rank_leaves(true_positive, n_predicted, prior=0.5, strength: float = 2.0) -> np.ndarray:
     """Leaves from the most to the least promising by their smoothed precision
-    ``(TP + 1) / (TP + FP + 2)``, ties broken by more positive predictions first.
+    ``(TP + s m) / (TP + FP + s)`` (by default ``(TP + 1) / (TP + FP + 2)``), ties broken by
+    more positive predictions first.
 
-    ``true_positive``, ``n_predicted``: ``(n_leaves,)`` counts of the *ordering* data.
+    ``true_positive``, ``n_predicted``: ``(n_leaves,)`` counts of the *ordering* data;
+    ``prior`` (``m``): a number or ``(n_leaves,)`` prior precisions, worth ``strength``
+    (``s``) predictions.
     """
     tp = np.asarray(true_positive, dtype=np.float64)
     n = np.asarray(n_predicted, dtype=np.float64)
-    return np.lexsort((-n, -(tp + 1.0) / (n + 2.0)))
+    return np.lexsort((-n, -(tp + strength * np.asarray(prior)) / (n + strength)))
 
 
 def fixed_sequence_test(order, true_positive, n_predicted, target: float, delta: float,

@@ -49,8 +49,6 @@ from pathlib import Path
 
 from graspsim.jsonfile import write_json
 from graspsim.report.reproduction import (
-    QUICK_EXPERIMENT,
-    ReproduceDirError,
     ReproduceSettings,
     StageLog,
     check_out_dir,
@@ -60,8 +58,7 @@ from graspsim.report.reproduction import (
     written_files,
 )
 
-__all__ = ["QUICK_EXPERIMENT", "ReproduceDirError", "ReproduceResult", "ReproduceSettings",
-           "check_out_dir", "load_settings", "reproduce"]
+__all__ = ["ReproduceResult", "reproduce"]
 
 #: Grasps pictured in Figure 4.2, and their render size (pixels).
 N_RENDERS = 6
@@ -81,12 +78,10 @@ def _labelled(table, experiment):
 
 def _fit_grid(grasps, experiment, log: StageLog):
     """The experiment config, less the energy thresholds the data cannot support (logged)."""
-    from graspsim.learn import supported_config, usable_thresholds
+    from graspsim.learn import supported_config
 
-    _, dropped = usable_thresholds(grasps, experiment)
-    for threshold, why in dropped.items():
-        log.say(f"      warning: energy threshold {threshold:g} left out: {why}")
-    return supported_config(grasps, experiment)
+    return supported_config(grasps, experiment, warn=lambda threshold, why: log.say(
+        f"      warning: energy threshold {threshold:g} left out: {why}"))
 
 
 def _write_figures(folder: Path, table, grasps, result, settings: ReproduceSettings,

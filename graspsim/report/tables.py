@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import os
 import shutil
@@ -258,7 +257,7 @@ def table_files(tables) -> dict[str, str]:
     for table in tables:
         files[f"{table.name}.md"] = table.to_markdown()
         files[f"{table.name}.csv"] = table.to_csv()
-        files[f"{table.name}.json"] = json.dumps(table.to_json(), indent=2) + "\n"
+        files[f"{table.name}.json"] = json_text(table.to_json())
     return files
 
 

@@ -156,8 +156,10 @@ def load_or_build_surface(mesh: trimesh.Trimesh, folder: Path | None, name: str 
     """The mesh's SurfaceDistance with its grids from ``folder/sdf.npz`` (or the user cache)
     when their key matches, else built (seconds to a minute) and written there
     (:func:`graspsim.assets.sdf.load_or_build_grids`). Returns (surface, cached)."""
-    grids, cached = load_or_build_grids(mesh, folder, name)
-    return SurfaceDistance(mesh, grids["fine"], grids["far"]), cached
+    surface = SurfaceDistance(mesh)
+    grids, cached = load_or_build_grids(mesh, folder, name, exact=lambda: surface.exact)
+    surface.grid, surface.far_grid = grids["fine"], grids["far"]
+    return surface, cached
 
 
 @functools.lru_cache(maxsize=16)

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsim.assets.hand import FINGER_CLOSE, SPREAD_LIMIT
+from graspsim.assets.barrett import FINGER_CLOSE, SPREAD_LIMIT
 from graspsim.errors import GraspsimError, refuse_unknown_keys
-from graspsim.rotations import mat_to_quat, quat_to_mat  # noqa: F401  (re-exported)
+from graspsim.rotations import mat_to_quat, quat_to_mat
 
 #: A quaternion whose norm is further than this from 1 is refused rather than normalised.
 QUAT_TOLERANCE = 1e-3

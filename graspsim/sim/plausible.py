@@ -5,7 +5,7 @@ plausibly good grasps"; Balasubramanian et al., T-RO 2012, recorded such grasps)
 with the object's principal axes, closes the fingers across a width the hand spans, wraps the
 palm around the body near the centre of mass rather than the neck or a corner, and puts the
 thumb (F3) opposite the fingers. Each of those habits is one rule below, set by a documented
-``[sampler]`` key of :class:`graspsim.sim.sampling.SamplerConfig`:
+``[sampler]`` key of :class:`graspsim.sim.config.SamplerConfig`:
 
 Proposal (:func:`propose`), in the world frame of the object at rest:
 

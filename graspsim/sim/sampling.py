@@ -45,11 +45,7 @@ from graspsim.assets.hands import DEFAULT_HAND
 from graspsim.errors import GraspsimError
 from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
-from graspsim.sim.config import (  # noqa: F401  (re-exported: the sampler's settings)
-    SPREAD_PRESET_KEYS,
-    STRATEGIES,
-    SamplerConfig,
-)
+from graspsim.sim.config import SamplerConfig
 from graspsim.sim.contacts import penetrating_contacts
 from graspsim.sim.grasp import Grasp
 from graspsim.sim.rollout import TrialRunner
