@@ -220,6 +220,27 @@ def test_wrist_pose_round_trip_and_euler_inverse(hand):
         h.wrist_qpos(mount @ pose_matrix([0, 0, 0], mujoco_quat([0, 1.5, 0])))
 
 
+def test_moving_the_mount_in_a_scene_gives_what_solving_for_it_gives_bit_for_bit():
+    """set_mount skips LAPACK when the palm's parent is a pure translation (the shake scene's
+    hand hangs 0.5 m up): the same numbers, so sampled grasps and datasets do not move."""
+    from graspsim.rotations import mj_mat_to_quat
+    from graspsim.sim import ShakeConfig, shake_scene
+
+    scene = shake_scene("soda_can", ShakeConfig().scene)
+    h = scene.bind_hand(scene.model)
+    parent = h._parent_pose()
+    assert not np.array_equal(parent, np.eye(4)) and np.array_equal(parent[:3, :3], np.eye(3))
+    rng = np.random.default_rng(5)
+    for k in range(300):
+        pose = random_pose(rng)
+        if k % 3 == 0:  # axis-aligned poses: exact zeros (and their signs) in the rotation
+            pose[:3, :3] = np.eye(3)[rng.permutation(3)] * rng.choice([-1.0, 1.0], 3)
+        solved = np.linalg.solve(parent, pose)
+        h.set_mount(pose)
+        assert np.array_equal(scene.model.body_pos[h.palm_id], solved[:3, 3])
+        assert np.array_equal(scene.model.body_quat[h.palm_id], mj_mat_to_quat(solved[:3, :3]))
+
+
 def test_hand_attaches_with_dm_control_and_holds_a_commanded_pose():
     from dm_control import mjcf
 

@@ -198,6 +198,10 @@ def test_grasp_energies_are_keyed_by_the_schema_names():
     dist, dirs, normals, points = ring(3)
     energies = grasp_energies(dist, dirs, normals, 0.5, points, normals, 0.5, np.zeros(3), RADIUS)
     assert tuple(energies) == ENERGY_NAMES
+    # the real contacts' wrench space, when the caller has measured it, is not hulled again
+    quality = grasp_quality(points, normals, 0.5, np.zeros(3), RADIUS)
+    assert grasp_energies(dist, dirs, normals, 0.5, points, normals, 0.5, np.zeros(3), RADIUS,
+                          contact_quality=quality) == energies
     assert energies["contact"] == pytest.approx(0.0)
     assert energies["potential_quality"] == pytest.approx(-1.0)
     assert energies["guided_potential_quality"] == pytest.approx(-1.0)

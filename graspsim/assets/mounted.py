@@ -45,6 +45,12 @@ class LinkGeom:
     mat: np.ndarray
 
 
+def _translation_only(pose: np.ndarray) -> bool:
+    """Whether a 4x4 pose is exactly a translation (identity rotation, last row 0 0 0 1)."""
+    return bool(np.array_equal(pose[:3, :3], np.eye(3))
+                and np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)))
+
+
 class MountedHand:
     """A hand's palm on the six-joint wrist, inside a compiled model (see the module docstring).
 
@@ -78,7 +84,18 @@ class MountedHand:
     # -- wrist mount and wrist commands ----------------------------------------------------------
 
     def _parent_pose(self) -> np.ndarray:
-        """World pose of the palm's parent body, composed from static offsets (no data needed)."""
+        """World pose of the palm's parent body, composed from static offsets (no data needed).
+
+        Computed once per bound hand (the sampler moves the mount some hundred times a
+        candidate): only the palm body is ever moved (:meth:`set_mount`), its ancestors stay
+        where the scene put them."""
+        cached = getattr(self, "_parent", None)
+        if cached is None:
+            cached = self._parent = self._compose_parent_pose()
+            cached.flags.writeable = False
+        return cached
+
+    def _compose_parent_pose(self) -> np.ndarray:
         m = self.model
         chain = []
         body = int(m.body_parentid[self.palm_id])
@@ -100,7 +117,14 @@ class MountedHand:
 
     def set_mount(self, pose) -> None:
         """Move the wrist mount to ``pose`` (4, 4) world metres by editing model.body_pos/quat."""
-        local = np.linalg.solve(self._parent_pose(), np.asarray(pose, dtype=float))
+        parent = self._parent_pose()
+        pose = np.asarray(pose, dtype=float)
+        if _translation_only(parent) and np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)):
+            # what LAPACK's solve gives for [[I, t], [0, 1]], bit for bit, without its overhead
+            local = pose.copy()
+            local[:3, 3] -= parent[:3, 3]
+        else:
+            local = np.linalg.solve(parent, pose)
         self.model.body_pos[self.palm_id] = local[:3, 3]
         self.model.body_quat[self.palm_id] = mj_mat_to_quat(local[:3, :3])
 

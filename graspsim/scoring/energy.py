@@ -41,6 +41,7 @@ import numpy as np
 
 from graspsim.schema import ENERGY_NAMES
 from graspsim.scoring.quality import (
+    WrenchSpaceQuality,
     friction_cone,
     grasp_quality,
     l1_wrench_space,
@@ -250,7 +251,12 @@ def autograsp_quality_energy(
     r_max : float, metres, largest centre-of-mass-to-vertex distance of the object.
     Returns float, dimensionless.
     """
-    quality = grasp_quality(points, normals, mu, center_of_mass, r_max)
+    return autograsp_energy_of(grasp_quality(points, normals, mu, center_of_mass, r_max))
+
+
+def autograsp_energy_of(quality: WrenchSpaceQuality) -> float:
+    """The autograsp-quality energy of a wrench space already measured (``grasp_quality`` of the
+    real contacts): ``-(30 * volume + 100 * max(epsilon, 0))``."""
     return -(AUTOGRASP_VOLUME_WEIGHT * quality.volume
              + AUTOGRASP_EPSILON_WEIGHT * max(quality.gws_epsilon, 0.0))
 
@@ -265,6 +271,7 @@ def grasp_energies(
     contact_mu: float | np.ndarray,
     center_of_mass: np.ndarray,
     r_max: float,
+    contact_quality: WrenchSpaceQuality | None = None,
 ) -> dict[str, float]:
     """All four energies of one grasp, keyed by ``graspsim.schema.ENERGY_NAMES``.
 
@@ -273,6 +280,8 @@ def grasp_energies(
     contact_points, contact_normals, contact_mu : the real contacts after closing, shapes
         (c, 3) metres, (c, 3) inward normals, scalar or (c,); see ``autograsp_quality_energy``.
     center_of_mass : (3,) float, metres. r_max : float, metres.
+    contact_quality : the real contacts' ``grasp_quality`` when the caller has it (the 6-D hull
+        is most of a grasp's scoring time; scoring needs its epsilon and volume too).
     Returns dict name -> float.
     """
     e_contact = contact_energy(distances, directions, normals)
@@ -283,6 +292,6 @@ def grasp_energies(
         "guided_potential_quality": float(e_pq if e_pq < 0.0 else e_contact),
         "autograsp_quality": autograsp_quality_energy(
             contact_points, contact_normals, contact_mu, center_of_mass, r_max
-        ),
+        ) if contact_quality is None else autograsp_energy_of(contact_quality),
     }
     return {name: values[name] for name in ENERGY_NAMES}

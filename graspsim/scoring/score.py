@@ -211,9 +211,10 @@ def score_closed(closed, kinematics: HandKinematics | None = None) -> GraspScore
     com = rot @ obj.com + trans
     points = np.asarray(closed.contact_points, dtype=float).reshape(-1, 3)
     normals = np.asarray(closed.contact_normals, dtype=float).reshape(-1, 3)
-    energies = grasp_energies(state.distance[0], state.direction[0], state.normals[0],
-                              state.mu, points, normals, obj.graspit_mu, com, obj.r_max)
     quality = grasp_quality(points, normals, obj.graspit_mu, com, obj.r_max)
+    energies = grasp_energies(state.distance[0], state.direction[0], state.normals[0],
+                              state.mu, points, normals, obj.graspit_mu, com, obj.r_max,
+                              contact_quality=quality)
     tips = fingertip_points(closed, kin)
     palm = np.asarray(closed.palm_pose, dtype=float)
     hand_points = hand_hull_points(kin, palm, closed.spread, closed.proximal, closed.distal)

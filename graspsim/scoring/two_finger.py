@@ -185,10 +185,10 @@ def _score(closed, hand, data, hull: np.ndarray, fingers, joint_metrics: dict):
     com = rot @ obj.com + trans
     points = np.asarray(closed.contact_points, dtype=float).reshape(-1, 3)
     normals = np.asarray(closed.contact_normals, dtype=float).reshape(-1, 3)
+    quality = grasp_quality(points, normals, obj.graspit_mu, com, obj.r_max)
     energies = grasp_energies(query.distance[0], query.direction[0],
                               (vc.normals @ inv[:3, :3].T)[None][0], vc.mu, points, normals,
-                              obj.graspit_mu, com, obj.r_max)
-    quality = grasp_quality(points, normals, obj.graspit_mu, com, obj.r_max)
+                              obj.graspit_mu, com, obj.r_max, contact_quality=quality)
     approach = palm[:3, 2]
     p = pad_points(closed, tips, approach, fingers)
     # the symmetry metrics take three points and use only their centroid: give them the
