@@ -212,3 +212,36 @@ def test_the_nominal_trial_runs_apart_and_leaves_the_labelled_trials_alone():
     assert ShakeConfig(nominal_trial=True).to_dict()["nominal_trial"] is True
     with pytest.raises(ConfigError, match="nominal_trial must be true or false"):
         ShakeConfig(nominal_trial=1)
+
+
+def test_the_nominal_trial_goes_on_from_the_samplers_closing_with_the_same_outcome():
+    """The generator hands the sampler's closing to the nominal trial instead of simulating it
+    again: the outcome, its diagnostics and the closed state are those of a trial that closes
+    by itself, and a closing of another grasp is not used."""
+    from graspsim.sim import TrialRunner
+
+    config = ShakeConfig(nominal_trial=True)
+    runner = TrialRunner(shake_scene("soda_can", config.scene), config)
+    grasp = reference_grasp("soda_can", "wrap")
+    alone = runner.shake(grasp, trials=1, seed=0)
+    trial = runner.nominal_trial(grasp)
+    closing = runner.closing(trial)
+    assert closing.matches(trial) and closing.stable
+    assert len(closing.states) == runner.line.start("lift")
+    handed = runner.shake(grasp, trials=1, seed=0, closing=closing)
+    assert handed.nominal.to_dict() == alone.nominal.to_dict()
+    assert handed.nominal.status == "success"
+    assert handed.nominal.simulated_seconds == pytest.approx(runner.line.steps * runner.line.dt)
+    assert handed.closed.to_dict() == alone.closed.to_dict()
+    other = runner.closing(runner.nominal_trial(reference_grasp("soda_can", "beside")))
+    assert not other.matches(trial)
+    assert runner.shake(grasp, trials=1, seed=0, closing=other).nominal.to_dict() \
+        == alone.nominal.to_dict()
+    # a matching closing is not simulated again; another grasp's is
+    simulated = []
+    own = runner.closing
+    runner.closing = lambda t: simulated.append(t) or own(t)
+    assert runner.run_nominal(trial, closing).to_dict() == alone.nominal.to_dict()
+    assert simulated == []
+    runner.run_nominal(trial, other)
+    assert simulated == [trial]

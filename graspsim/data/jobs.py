@@ -176,7 +176,7 @@ def run_task(task: Task) -> dict:
         return untested_record(task, sampled, scored, runner, timings)
     try:
         result = runner.shake(sampled.grasp, task.trials, task.trial_seed, nthread=1,
-                              with_closed=False)
+                              with_closed=False, closing=sampled.closing)
     except Exception as exc:  # noqa: BLE001
         timings["shake_seconds"] = time.perf_counter() - t2
         return error_record(task, "shaking", exc, timings, sampled=sampled, runner=runner,

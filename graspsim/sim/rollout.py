@@ -77,6 +77,37 @@ class ShakeResult:
         }
 
 
+@dataclasses.dataclass(frozen=True)
+class Closing:
+    """A nominal trial's approach, closing and settling: steps [0, start("lift")) as one rollout.
+
+    :meth:`TrialRunner.close` (the sampler's closing of every candidate) makes it, and the
+    nominal trial (``[shake] nominal_trial``) goes on from it instead of simulating those steps
+    again: the trial is run in the same pieces either way, so its outcome does not depend on
+    whether its closing was handed over. ``initial``/``ctrl`` are what it started from and was
+    driven by (:meth:`matches` checks a trial against them); ``states`` (mjSTATE_FULLPHYSICS)
+    and ``sensordata`` are per step; ``warnings`` MuJoCo's (name -> count, {} when none)."""
+
+    initial: np.ndarray
+    ctrl: np.ndarray
+    states: np.ndarray
+    sensordata: np.ndarray
+    warnings: dict
+
+    @property
+    def stable(self) -> bool:
+        """No MuJoCo warning and every value finite."""
+        return not self.warnings and bool(np.all(np.isfinite(self.states))) \
+            and bool(np.all(np.isfinite(self.sensordata)))
+
+    def matches(self, trial: PreparedTrial) -> bool:
+        """Whether this is ``trial``'s own closing (same initial state and controls)."""
+        n = len(self.ctrl)
+        return (trial.state is not None and trial.ctrl is not None and len(trial.ctrl) >= n
+                and np.array_equal(self.initial, trial.state)
+                and np.array_equal(self.ctrl, trial.ctrl[:n]))
+
+
 @dataclasses.dataclass
 class PreparedTrial:
     """Everything one trial needs before it runs; ``invalid`` holds the reason it cannot."""
@@ -240,6 +271,38 @@ class TrialRunner:
             np.stack([p.ctrl[start:stop] for p in batch]), nstep=stop - start)
         return states, sensors, _warnings_of(datas)
 
+    def closing(self, trial: PreparedTrial) -> Closing:
+        """Simulate a valid trial's steps [0, start("lift")): approach, closing, settling."""
+        nstep = self.line.start("lift")
+        states, sensors, warns = self._rollout([trial], 1, 0, nstep)
+        return Closing(trial.state.copy(), trial.ctrl[:nstep].copy(), states[0], sensors[0],
+                       warns)
+
+    def run_nominal(self, trial: PreparedTrial, closing: Closing | None = None) -> TrialOutcome:
+        """Judge the unperturbed ``trial``: from ``closing`` when it is the trial's own
+        (:meth:`Closing.matches`; else the closing is simulated first), then the lift, then,
+        unless it failed at the lift (as :meth:`run`), the shake."""
+        if trial.invalid:
+            return TrialOutcome("invalid", trial.invalid, perturbation=trial.perturbation)
+        if closing is None or not closing.matches(trial):
+            closing = self.closing(trial)
+        states, sensors, warns = closing.states, closing.sensordata, dict(closing.warnings)
+        pieces = (self.line.start("lift"), self.line.stop("lift"), self.line.steps)
+        for start, stop in zip(pieces[:-1], pieces[1:], strict=True):
+            if warns or not np.all(np.isfinite(states[-1])) or stop <= start or (
+                    start == pieces[1] and self._failed_at_lift(sensors[-1])):
+                break
+            more_states, more_sensors, more_warns = self._rollout(
+                [trial], 1, start, stop, initial=states[-1:])
+            states = np.concatenate([states, more_states[0]])
+            sensors = np.concatenate([sensors, more_sensors[0]])
+            for k, v in more_warns.items():
+                warns[k] = warns.get(k, 0) + v
+        out = judge_trial(self.scene.sensor, states[:, 0], sensors, trial.palm_positions,
+                          self.rest_height, self.line, self.config, warns, self.scene.link_bodies)
+        out.perturbation = trial.perturbation
+        return out
+
     def nominal_trial(self, grasp: Grasp) -> PreparedTrial:
         """The grasp's unperturbed trial (check ``.invalid`` before running it)."""
         model, hand, palm = self.grasp_model(grasp)
@@ -251,27 +314,35 @@ class TrialRunner:
         states, sensors, warns = self._rollout([trial], 1, 0, stop)
         return states[0], sensors[0], warns
 
-    def close(self, grasp: Grasp, prepared: PreparedTrial) -> ClosedGrasp | None:
-        """The nominal grasp's state at the end of closing and settling (before the lift)."""
+    def close(self, grasp: Grasp, prepared: PreparedTrial,
+              closing: Closing | None = None) -> ClosedGrasp | None:
+        """The nominal grasp's state at the end of closing and settling (before the lift), from
+        ``closing`` (:meth:`closing`; simulated when None). None when the start is invalid or
+        the closing was unstable."""
         if prepared.invalid:
             return None
-        nstep = self.line.start("lift")
-        states, _, warns = self.simulate(prepared, nstep)
-        if warns or not np.all(np.isfinite(states)):
+        if closing is None or not closing.matches(prepared):
+            closing = self.closing(prepared)
+        if not closing.stable:
             return None
+        nstep = len(closing.states)
         data = mujoco.MjData(prepared.model)
-        mujoco.mj_setState(prepared.model, data, states[-1], STATE_SPEC)
+        mujoco.mj_setState(prepared.model, data, closing.states[-1], STATE_SPEC)
         data.ctrl[:] = prepared.ctrl[nstep - 1]  # the state holds no ctrl: squeeze as the trial
         mujoco.mj_forward(prepared.model, data)
         hand = self.scene.bind_hand(prepared.model)
         return read_closed_grasp(self.scene, hand, prepared.model, data, grasp)
 
     def shake(self, grasp: Grasp, trials: int = 10, seed: int = 0, nthread: int | None = None,
-              with_closed: bool = True) -> ShakeResult:
+              with_closed: bool = True, closing: Closing | None = None) -> ShakeResult:
         """Run ``trials`` perturbed trials of ``grasp`` (trial i perturbed by
         ``default_rng([seed, i])``) on ``nthread`` threads (default: one per trial, up to the
         CPUs), the nominal trial with ``[shake] nominal_trial``, and, with ``with_closed``, the
-        nominal closing; the label is :func:`graspsim.schema.held` of the success rate."""
+        nominal closing; the label is :func:`graspsim.schema.held` of the success rate.
+        ``closing``: the grasp's nominal closing when the caller has it (the sampler's,
+        ``SampledGrasp.closing``): the nominal trial and the closed state go on from it instead
+        of simulating it again (same outcome either way; a closing of another trial is
+        ignored)."""
         start = time.perf_counter()
         model, hand, palm = self.grasp_model(grasp)
         prepared = [self.prepare(grasp, model, hand, palm,
@@ -279,11 +350,16 @@ class TrialRunner:
                     for i in range(trials)]
         nthread = nthread or min(trials, os.cpu_count() or 1)
         outcomes = self.run(prepared, nthread)
-        # a rollout of its own, so the labelled trials are exactly those of a run without it
-        nominal = self.run([self.prepare(grasp, model, hand, palm, None)], 1)[0] \
-            if self.config.nominal_trial else None
-        closed = self.close(grasp, self.prepare(grasp, model, hand, palm, None)) \
-            if with_closed else None
+        nominal = closed = None
+        if self.config.nominal_trial or with_closed:
+            unperturbed = self.prepare(grasp, model, hand, palm, None)
+            if not unperturbed.invalid and (closing is None or not closing.matches(unperturbed)):
+                closing = self.closing(unperturbed)
+            # rollouts of its own, so the labelled trials are exactly those of a run without it
+            if self.config.nominal_trial:
+                nominal = self.run_nominal(unperturbed, closing)
+            if with_closed:
+                closed = self.close(grasp, unperturbed, closing)
         valid = [o for o in outcomes if o.valid]
         rate = sum(o.success for o in valid) / len(valid) if valid else None
         label = None if rate is None else bool(held(rate, self.config.success_threshold))

@@ -48,7 +48,7 @@ from graspsim.sim.closed import ClosedGrasp
 from graspsim.sim.config import SamplerConfig
 from graspsim.sim.contacts import penetrating_contacts
 from graspsim.sim.grasp import Grasp
-from graspsim.sim.rollout import TrialRunner
+from graspsim.sim.rollout import Closing, TrialRunner
 
 
 class SamplingError(GraspsimError, RuntimeError):
@@ -57,12 +57,15 @@ class SamplingError(GraspsimError, RuntimeError):
 
 @dataclasses.dataclass(frozen=True)
 class SampledGrasp:
-    """An accepted grasp, its closed state and how many candidates it took."""
+    """An accepted grasp, its closed state and how many candidates it took; ``closing`` is the
+    simulated closing the closed state was read from, which the grasp's nominal trial goes on
+    from (``TrialRunner.shake(..., closing=)``)."""
 
     grasp: Grasp
     closed: ClosedGrasp
     attempts: int
     fingers: tuple[str, ...]
+    closing: Closing | None = None
 
 
 def _frame(approach: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
@@ -329,9 +332,10 @@ def close_candidate(sampler, grasp: Grasp, attempt: int) -> SampledGrasp | None:
     trial = sampler.runner.nominal_trial(grasp)
     if trial.invalid:
         return None
-    closed = sampler.runner.close(grasp, trial)
+    closing = sampler.runner.closing(trial)
+    closed = sampler.runner.close(grasp, trial, closing)
     fingers = sampler.accept(closed)
-    return None if fingers is None else SampledGrasp(grasp, closed, attempt, fingers)
+    return None if fingers is None else SampledGrasp(grasp, closed, attempt, fingers, closing)
 
 
 def sample_grasp(sampler, rng: np.random.Generator, name: str = "") -> SampledGrasp:
