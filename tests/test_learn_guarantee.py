@@ -16,11 +16,13 @@ from graspsim.cli import main
 from graspsim.learn.filtering import PrecisionFilter
 from graspsim.learn.guarantee import (
     GuaranteedPrecisionFilter,
+    certification_probability,
     min_predictions,
     precision_lower_bound,
 )
 from graspsim.learn.kdtree import KDTreePartition
 from graspsim.learn.synthetic import make_surrogate_grasps
+from graspsim.learn.trust import ideal_coverage
 
 
 def test_clopper_pearson_lower_bound_in_closed_form():
@@ -34,6 +36,26 @@ def test_clopper_pearson_lower_bound_in_closed_form():
     # fewest predictions that can certify 0.9 at delta 0.1: 0.9^22 = 0.098 <= 0.1 < 0.9^21
     assert min_predictions(0.9, 0.1) == 22
     assert 0.9 ** 22 <= 0.1 < 0.9 ** 21
+
+
+def test_certification_probability_in_closed_form_and_by_simulation():
+    # 22 predictions certify 0.9 at delta 0.1 only when all are correct: p ** 22
+    assert certification_probability(22, 0.95, 0.9, 0.1) == pytest.approx(0.95 ** 22, rel=1e-12)
+    assert certification_probability(22, 1.0, 0.9, 0.1) == 1.0
+    assert certification_probability(21, 1.0, 0.9, 0.1) == 0.0  # even 21 of 21: bound 0.896
+    # the chance that the same Clopper-Pearson bound reaches the target, by simulation
+    rng = np.random.default_rng(0)
+    for n, p in ((64, 0.935), (130, 0.95), (40, 0.85)):
+        correct = rng.binomial(n, p, 20_000)
+        simulated = float(np.mean(precision_lower_bound(correct, np.full_like(correct, n), 0.1)
+                                  >= 0.9))
+        assert certification_probability(n, p, 0.9, 0.1) == pytest.approx(simulated, abs=0.012)
+    # the thesis dataset's region (37% at 0.937) on a 174-row calibration third: certified in
+    # about a third of the calibrations; on three times the rows in most of them
+    thesis = {"coverage": 0.37, "precision": 0.937, "target": 0.9}
+    small, large = ideal_coverage(thesis, 174, 0.1), ideal_coverage(thesis, 522, 0.1)
+    assert 0.05 < small < 0.37 / 2 < large < 0.37
+    assert ideal_coverage({**thesis, "precision": None}, 174, 0.1) is None
 
 
 def _always_success(X):
@@ -155,6 +177,9 @@ def test_cli_trust_json_and_refusals(tmp_path, capsys):
                 r["violation_rate"] * (r["n_splits"] - r["empty_splits"]) / r["n_splits"])
     none = [r for r in results if r["method"] == "none"]
     assert all(r["empty_splits"] == 0 for r in none)
+    # the guaranteed methods carry the yardstick of what the calibration third allows
+    assert all(("ideal_coverage" in r) == (r["method"] in ("guaranteed", "ltt")) for r in results)
+    assert all(0.0 <= r["ideal_coverage"] <= 1.0 for r in results if "ideal_coverage" in r)
     saved = json.loads((tmp_path / "t" / "trust.json").read_text())["results"]
     assert saved == results and (tmp_path / "t" / "trust.md").is_file()
     assert main(["trust", str(path), "--splits", "2", "--surrogate", "epsilon",

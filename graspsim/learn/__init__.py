@@ -48,6 +48,7 @@ from graspsim.learn.filtering import (
 )
 from graspsim.learn.guarantee import (
     GuaranteedPrecisionFilter,
+    certification_probability,
     precision_lower_bound,
 )
 from graspsim.learn.kdtree import (
@@ -87,6 +88,7 @@ __all__ = [
     "GuaranteedPrecisionFilter",
     "LearnThenTestFilter",
     "precision_lower_bound",
+    "certification_probability",
     "accepted_leaves",
     "check_grasps",
     "config_from_mapping",

@@ -38,7 +38,7 @@ import math
 import numbers
 
 import numpy as np
-from scipy.stats import beta
+from scipy.stats import beta, binom
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from graspsim.learn.filtering import SelectivePrediction, _check_fraction
@@ -60,6 +60,28 @@ def min_predictions(target: float, delta: float) -> int:
     """Fewest positive predictions whose bound can reach ``target`` (all of them correct):
     the smallest n with ``target ** n <= delta``."""
     return max(1, math.ceil(math.log(delta) / math.log(target))) if target > 0 else 1
+
+
+def certification_probability(n_predictions: int, precision: float, target: float,
+                              delta: float) -> float:
+    """The chance that a region fixed in advance is certified: with ``n_predictions`` positive
+    predictions among the calibration rows, each correct with probability ``precision``, that
+    their one-sided Clopper-Pearson bound at level ``delta`` (:func:`precision_lower_bound`)
+    reaches ``target``. ``P(K >= k*)`` for ``K ~ Binomial(n, precision)``, ``k*`` the fewest
+    correct predictions whose bound reaches the target; 0 when even ``n`` of ``n`` does not
+    (fewer than :func:`min_predictions`).
+
+    It measures what a calibration set of a given size can certify at all: a region known
+    before any label is read and tested once, with no ordering split and no multiplicity, is
+    the most favourable case of every method here."""
+    n = int(n_predictions)
+    if n < min_predictions(target, delta):
+        return 0.0
+    k = np.arange(n + 1)
+    reaching = np.flatnonzero(precision_lower_bound(k, np.full_like(k, n), delta) >= target)
+    if not len(reaching):
+        return 0.0
+    return float(binom.sf(reaching[0] - 1, n, precision))
 
 
 def rank_leaves(true_positive, n_predicted, prior=0.5, strength: float = 2.0) -> np.ndarray:

@@ -18,7 +18,14 @@ test third by the points it accepts as predicted successes. Per (method, classif
 - ``empty_splits``: splits where nothing was accepted (precision undefined; an undefined number
   is None in every record);
 - ``violations_per_split``: violations over all splits, an empty one counted as no violation
-  (the guarantee's measure: a filter that accepts nothing promises nothing).
+  (the guarantee's measure: a filter that accepts nothing promises nothing);
+- ``ideal_coverage`` (guaranteed methods): what the calibration third's size allows. A region
+  as large and as precise as the one the thesis filter delivers (its ``coverage`` and
+  ``precision`` on the test thirds), had it been known in advance and tested once on the whole
+  calibration third, would be certified with :func:`certification_probability` (averaged over
+  the Binomial number of calibration rows it holds); that times its coverage. Not a bound on
+  every region (a smaller, purer one may do better), but a yardstick: a guaranteed method near
+  it is limited by the data, not by its design.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import math
 import warnings
 
 import numpy as np
+from scipy.stats import binom
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
@@ -36,7 +44,7 @@ from graspsim.learn.config import ExperimentConfig
 from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
 from graspsim.learn.filtering import PrecisionFilter
-from graspsim.learn.guarantee import GuaranteedPrecisionFilter
+from graspsim.learn.guarantee import GuaranteedPrecisionFilter, certification_probability
 from graspsim.learn.ltt import LearnThenTestFilter
 
 METHODS = ("none", "thesis", "thesis_abstain", "guaranteed", "ltt")
@@ -126,12 +134,37 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                             (np.zeros(table.n_rows, np.int64), np.zeros(table.n_rows, np.int64)))
                         counts[0][rows["test"]] += accept & (labels == positive)
                         counts[1][rows["test"]] += 1
-    return [json_ready({**selection_summary(
-                runs, {"method": method, "classifier": name,
-                       **surrogate_labels_of(surrogate, threshold, higher_is_success)},
-                target=target, delta=delta, skipped=skipped),
-             "convergence_warnings": converge_warnings[name]})
-            for (method, name, target), runs in per.items()]
+    records = [{**selection_summary(
+                    runs, {"method": method, "classifier": name,
+                           **surrogate_labels_of(surrogate, threshold, higher_is_success)},
+                    target=target, delta=delta, skipped=skipped),
+                "convergence_warnings": converge_warnings[name]}
+               for (method, name, target), runs in per.items()]
+    thesis = {(r["classifier"], r["target"]): r for r in records if r["method"] == "thesis"}
+    n_calibration = len(split_thirds(table.n_rows, 0, seed)["calibration"])
+    for r in records:
+        if r["method"] in GUARANTEED_METHODS:
+            r["ideal_coverage"] = ideal_coverage(thesis[(r["classifier"], r["target"])],
+                                                 n_calibration, delta)
+    return [json_ready(r) for r in records]
+
+
+#: The methods whose accepted set carries a precision guarantee.
+GUARANTEED_METHODS = ("guaranteed", "ltt")
+
+
+def ideal_coverage(thesis: dict, n_calibration: int, delta: float) -> float | None:
+    """The ``ideal_coverage`` of the module docstring from the thesis filter's record; None
+    when its precision is undefined."""
+    coverage, precision = thesis["coverage"], thesis["precision"]
+    if precision is None or not math.isfinite(precision) or not math.isfinite(coverage):
+        return None
+    # the region's share of the calibration rows is itself drawn: Binomial(n, coverage) of them
+    counts = np.arange(n_calibration + 1)
+    weights = binom.pmf(counts, n_calibration, coverage)
+    chance = sum(w * certification_probability(m, precision, thesis["target"], delta)
+                 for m, w in zip(counts, weights, strict=True) if w > 1e-12)
+    return coverage * float(chance)
 
 
 def surrogate_labels_of(surrogate: str, threshold: float, higher_is_success: bool) -> dict:

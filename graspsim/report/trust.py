@@ -227,7 +227,11 @@ def trust_markdown(section: dict | None) -> list[str]:
         "the splits that accepted something; violations per split count every split (one that "
         "accepts nothing promises nothing), the guarantee's measure. A test third's precision "
         "is itself a sample (its error in the last-but-one column), so a region whose true "
-        "precision equals the target falls below it in about half the splits.", "",
+        "precision equals the target falls below it in about half the splits. The ideal "
+        "coverage (guaranteed methods) is what the calibration third's size allows: the "
+        "thesis filter's region, had it been known in advance and tested once on the whole "
+        "calibration third, certified with the Clopper-Pearson bound's chance, times its "
+        "coverage; a guaranteed method near it is limited by the data, not by its design.", "",
     ]
     lines += trust_table(rows, surrogate=False)
     png = section["figure"][0]
@@ -290,14 +294,15 @@ def trust_table(records: list[dict], surrogate: bool = True) -> list[str]:
     first = ["Surrogate"] if surrogate else []
     lines = ["| " + " | ".join([*first, "Classifier", "Method", "Coverage", "Precision",
                                  "Violation rate (± s.e.)", "Violations per split",
-                                 "Test precision s.e.", "Empty splits"]) + " |",
-             "|" + ":---|" * (len(first) + 2) + "---:|" * 6]
+                                 "Test precision s.e.", "Empty splits", "Ideal coverage"])
+             + " |",
+             "|" + ":---|" * (len(first) + 2) + "---:|" * 7]
     for r in records:
         cells = [r["surrogate"]] if surrogate else []
         cells += [r["classifier"], r["method"], f(r["coverage"]), f(r["precision"]),
                   f"{f(r['violation_rate'], 2)} ± {f(r['violation_rate_se'], 2)}",
                   f(r["violations_per_split"], 2), f(r["test_precision_se"]),
-                  f"{r['empty_splits']} / {r['n_splits']}"]
+                  f"{r['empty_splits']} / {r['n_splits']}", f(r.get("ideal_coverage"))]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
