@@ -8,7 +8,7 @@ from graspsim.data.config import GenerateConfig
 from graspsim.errors import ConfigError
 from graspsim.sim import ShakeConfig
 from graspsim.sim.config import PRESETS, preset_trials, preset_values
-from graspsim.sim.trajectory import timeline
+from graspsim.sim.trajectory import segments, timeline
 
 
 def test_the_reference_preset_is_the_default_protocol():
@@ -32,6 +32,16 @@ def test_the_fast_preset_keeps_the_shake_and_shortens_the_rest():
     assert steps * 5 < 3750 * 10 / 4.5  # under a 4.5th of the reference's steps per grasp
 
 
+def test_the_fast_xy_preset_is_short_at_3_ms_with_five_trials_and_no_vertical_segment():
+    lean, short = ShakeConfig.preset("fast_xy"), ShakeConfig.preset("short")
+    assert lean.shake_axes == ("x", "y") and short.shake_axes == ("x", "y", "z")
+    assert lean.twist_cycles == short.twist_cycles == 1 and lean.settle_time == short.settle_time
+    assert lean.scene.timestep == pytest.approx(0.003) and preset_trials("fast_xy") == 5
+    line = timeline(lean, lean.scene.timestep)
+    assert [name for name, *_ in segments(lean, line)] == ["shake_x", "shake_y", "twist", "hold"]
+    assert line.steps * 5 < 3750 * 10 / 5.5  # under a 5.5th of the reference's steps per grasp
+
+
 def test_the_short_preset_keeps_the_step_the_closing_and_ten_trials():
     short, ref = ShakeConfig.preset("short"), ShakeConfig()
     assert short.scene == ref.scene and short.close_time == ref.close_time
@@ -48,7 +58,7 @@ def test_presets_take_overrides_and_refuse_unknown_names():
         ShakeConfig.preset("slow")
     with pytest.raises(ConfigError, match="unknown shake setting"):
         ShakeConfig.from_dict({"preset": "fast", "shake_cyles": 2})
-    assert set(PRESETS) == {"reference", "short", "fast"}
+    assert set(PRESETS) == {"reference", "short", "fast", "fast_xy"}
     assert preset_values("fast")["lift_time"] == 0.5
 
 

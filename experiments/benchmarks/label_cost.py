@@ -31,6 +31,17 @@ agreement target is ``label_agreement >= noise_floor_agreement - 0.02`` at ``spe
 ``--fast`` may name several presets: the first is the one the top-level figures (and the
 levers) are about, each of them is compared with the same reference runs under
 ``"protocols"`` (speedup, agreement and its pairs, base rates).
+
+``"resampled"`` estimates the same two expectations from all the trials instead of from the
+fixed pairs of runs. A grasp's trials are independent draws (trial i of seed s is perturbed by
+``default_rng([s, i])``), so the reference runs' valid trials pooled (30) and a protocol's
+pooled (10 for two runs of five) are exchangeable: the chance that a run of ``n`` of them is
+labelled a success is the hypergeometric chance that ``n`` of the pool, drawn at random without
+replacement, hold ``>= 0.8 n`` (unbiased for the binomial chance of a fresh run), and the
+chance that two disjoint reference runs agree, or a protocol's run and an independent reference
+run, follows (:func:`resampled_agreements`). They average over every way of forming the runs,
+so they are less noisy than the pairs; ``gap_se`` is the bootstrap error over grasps of
+``noise_floor_agreement - label_agreement``, the number the target compares with 0.02.
 """
 
 from __future__ import annotations
@@ -38,11 +49,13 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import json
+import math
 import multiprocessing
 import os
 import time
 
 import numpy as np
+from scipy.stats import hypergeom
 
 OBJECTS = ("cd_case", "cereal_box", "coil", "pitcher", "remote", "soap_dispenser", "soda_can",
            "water_bottle", "martini_glass")
@@ -78,7 +91,8 @@ def sample_task(args) -> dict:
 
 
 def shake_task(args) -> tuple:
-    """(success rate, label, CPU seconds) of one grasp under a protocol."""
+    """(success rate, label, CPU seconds, successes of the valid trials) of one grasp under a
+    protocol."""
     grasp, shake, trials, seed = args
     from graspsim.sim import Grasp
 
@@ -86,7 +100,51 @@ def shake_task(args) -> tuple:
     runner = _runner(grasp.object, shake)
     start = time.process_time()
     result = runner.shake(grasp, trials=trials, seed=seed, nthread=1, with_closed=False)
-    return result.success_rate, result.label, time.process_time() - start
+    return (result.success_rate, result.label, time.process_time() - start,
+            [t.success for t in result.trials if t.valid])
+
+
+def _held_chance(pool_size: int, held: int, n: int) -> float:
+    """Chance that n trials drawn without replacement from a pool of ``pool_size`` valid trials,
+    ``held`` of which held, are labelled a success (at least 0.8 n held)."""
+    need = math.ceil(0.8 * n - 1e-9)
+    return float(hypergeom.sf(need - 1, pool_size, held, n))
+
+
+def _disjoint_agreement(pool_size: int, held: int, n: int) -> float:
+    """Chance that two disjoint runs of n trials drawn from the pool get the same label."""
+    need = math.ceil(0.8 * n - 1e-9)
+    total = 0.0
+    for first in range(min(n, held) + 1):
+        p_first = hypergeom.pmf(first, pool_size, held, n)
+        if p_first == 0.0:
+            continue
+        second = hypergeom.sf(need - 1, pool_size - n, held - first, n)
+        total += p_first * (second if first >= need else 1.0 - second)
+    return float(total)
+
+
+def resampled_agreements(refs: list, fasts: list, ref_trials: int, fast_trials: int,
+                         rng: np.random.Generator, n_boot: int = 2000) -> dict:
+    """The module docstring's resampled noise floor and agreement over the grasps whose pooled
+    reference trials fill two runs and whose pooled protocol trials fill one."""
+    floor, agree = [], []
+    for k in range(len(refs[0])):
+        ref_pool = [x for run in refs for x in run[k][3]]
+        fast_pool = [x for run in fasts for x in run[k][3]]
+        if len(ref_pool) < 2 * ref_trials or len(fast_pool) < fast_trials:
+            continue
+        u_ref = _held_chance(len(ref_pool), sum(ref_pool), ref_trials)
+        u_fast = _held_chance(len(fast_pool), sum(fast_pool), fast_trials)
+        floor.append(_disjoint_agreement(len(ref_pool), sum(ref_pool), ref_trials))
+        agree.append(u_ref * u_fast + (1.0 - u_ref) * (1.0 - u_fast))
+    floor, agree = np.array(floor), np.array(agree)
+    boot = rng.integers(0, len(floor), (n_boot, len(floor)))
+    gaps = floor[boot].mean(axis=1) - agree[boot].mean(axis=1)
+    return {"noise_floor_agreement": round(float(floor.mean()), 4),
+            "label_agreement": round(float(agree.mean()), 4),
+            "gap": round(float(floor.mean() - agree.mean()), 4),
+            "gap_se": round(float(gaps.std()), 4), "n_grasps": int(len(floor))}
 
 
 def agreement(a: list, b: list) -> tuple[float, int]:
@@ -181,7 +239,9 @@ def main() -> None:
             "label_agreement": round(float(np.mean([q[0] for q in pairs_p])), 4),
             "label_agreement_pairs": [round(q[0], 4) for q in pairs_p],
             "base_rate": [base(f) for f in shaken_runs],
-            "shake_cpu_s_per_label": round(cost, 4)}
+            "shake_cpu_s_per_label": round(cost, 4),
+            "resampled": resampled_agreements(refs, shaken_runs, ref_trials,
+                                              preset_trials(name), np.random.default_rng(0))}
     print(json.dumps({
         "benchmark": "label_cost", "reference": args.reference, "fast": names[0],
         "n_grasps": len(grasps), "objects": len(OBJECTS),
@@ -192,6 +252,7 @@ def main() -> None:
         "noise_floor_agreement": round(floor, 4),
         "noise_floor_pairs": [round(f, 4) for f in floors],
         "target_met": bool(agree >= floor - 0.02 and cost_ref / cost_fast >= 5),
+        "resampled": protocols[names[0]]["resampled"],
         "n_unlabelled": max(p[1] for p in pairs),
         "base_rate": {"reference": [base(r) for r in refs], "fast": [base(f) for f in fasts]},
         "shake_cpu_s_per_label": {"reference": round(cost_ref, 4), "fast": round(cost_fast, 4),

@@ -158,6 +158,12 @@ class ShakeConfig:
 #:   same 0.8), for quick iterations: 1/4.36 of the reference's cost, agreement 0.939, just
 #:   short of the target. Closing in 0.9 s instead of 1.2 (this preset until now: 4.96x at
 #:   0.935) cost most of its agreement: fingers that had not finished closing were lifted.
+#: - "fast_xy": "short" at a 3 ms step with 5 trials, shaken along x and y only (no vertical
+#:   shake segment; the twist kept): 1/5.09 of the reference's cost, agreement 0.935 by the
+#:   pairs of runs, 0.941 resampled from all trials (noise floor 0.963 and 0.956): the first
+#:   protocol at 5x within the target by the resampled estimate (gap 0.014 +- 0.007), not by
+#:   the pairs' (0.028). Dropping the vertical segment changed 0.4% of the trial outcomes and no
+#:   label of 90 grasps shaken with the same perturbations.
 _SHORT = {"approach_time": 0.2, "backoff": 0.03, "close_time": 1.2, "settle_time": 0.1,
           "lift_time": 0.5, "shake_cycles": 1, "twist_cycles": 1, "hold_time": 0.1}
 PRESETS = {
@@ -165,6 +171,8 @@ PRESETS = {
     "short": {"trials": 10, "shake": dict(_SHORT)},
     "fast": {"trials": 5, "shake": {**_SHORT, "settle_time": 0.3,
                                     "scene": {"timestep": 0.003}}},
+    "fast_xy": {"trials": 5, "shake": {**_SHORT, "shake_axes": ("x", "y"),
+                                       "scene": {"timestep": 0.003}}},
 }
 
 
