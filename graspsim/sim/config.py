@@ -163,7 +163,9 @@ class ShakeConfig:
 #:   pairs of runs, 0.941 resampled from all trials (noise floor 0.963 and 0.956): the first
 #:   protocol at 5x within the target by the resampled estimate (gap 0.014 +- 0.007), not by
 #:   the pairs' (0.028). Dropping the vertical segment changed 0.4% of the trial outcomes and no
-#:   label of 90 grasps shaken with the same perturbations.
+#:   label of 90 grasps shaken with the same perturbations. Not the same labels everywhere: on
+#:   the remote it agrees on 0.70 (base rate 0.26 -> 0.49; a reference rerun: 0.83), through
+#:   the shorter phases and the 3 ms step (README, "Protocols and what a label costs").
 _SHORT = {"approach_time": 0.2, "backoff": 0.03, "close_time": 1.2, "settle_time": 0.1,
           "lift_time": 0.5, "shake_cycles": 1, "twist_cycles": 1, "hold_time": 0.1}
 PRESETS = {
