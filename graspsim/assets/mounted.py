@@ -45,10 +45,8 @@ class LinkGeom:
     mat: np.ndarray
 
 
-def _translation_only(pose: np.ndarray) -> bool:
-    """Whether a 4x4 pose is exactly a translation (identity rotation, last row 0 0 0 1)."""
-    return bool(np.array_equal(pose[:3, :3], np.eye(3))
-                and np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)))
+#: The last row of a homogeneous transform.
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 class MountedHand:
@@ -93,6 +91,10 @@ class MountedHand:
         if cached is None:
             cached = self._parent = self._compose_parent_pose()
             cached.flags.writeable = False
+            # a pure translation (identity rotation, last row 0 0 0 1) lets set_mount skip LAPACK
+            self._parent_translation = cached[:3, 3].copy() \
+                if np.array_equal(cached[:3, :3], np.eye(3)) \
+                and np.array_equal(cached[3], _LAST_ROW) else None
         return cached
 
     def _compose_parent_pose(self) -> np.ndarray:
@@ -119,10 +121,10 @@ class MountedHand:
         """Move the wrist mount to ``pose`` (4, 4) world metres by editing model.body_pos/quat."""
         parent = self._parent_pose()
         pose = np.asarray(pose, dtype=float)
-        if _translation_only(parent) and np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)):
+        if self._parent_translation is not None and np.array_equal(pose[3], _LAST_ROW):
             # what LAPACK's solve gives for [[I, t], [0, 1]], bit for bit, without its overhead
             local = pose.copy()
-            local[:3, 3] -= parent[:3, 3]
+            local[:3, 3] -= self._parent_translation
         else:
             local = np.linalg.solve(parent, pose)
         self.model.body_pos[self.palm_id] = local[:3, 3]
