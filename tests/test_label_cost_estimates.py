@@ -64,3 +64,43 @@ def test_resampled_agreements_of_grasps_that_always_or_never_hold():
     flipped = [run([[False] * 5, [True] * 5]) for _ in range(2)]  # every label the other way
     assert label_cost.resampled_agreements(refs, flipped, 10, 5,
                                            np.random.default_rng(0))["label_agreement"] == 0.0
+
+
+@pytest.mark.parametrize("pool_size, held, n, m", [(12, 9, 3, 5), (11, 8, 4, 5), (10, 6, 5, 3)])
+def test_disjoint_runs_of_different_lengths_agree_as_often_as_enumeration_says(pool_size, held,
+                                                                              n, m):
+    """A run of n trials (its own 0.8 rule) against a disjoint run of m: the trial count's share
+    of a protocol's disagreement with the reference (``trials_only_agreement``)."""
+    pool = [1] * held + [0] * (pool_size - held)
+    agree = total = 0
+    for first in itertools.combinations(range(pool_size), n):
+        rest = [k for k in range(pool_size) if k not in first]
+        for second in itertools.combinations(rest, m):
+            agree += _labelled([pool[k] for k in first]) == _labelled([pool[k] for k in second])
+            total += 1
+    assert label_cost._disjoint_agreement(pool_size, held, n, m) == pytest.approx(
+        agree / total, abs=1e-12)
+    assert label_cost._disjoint_agreement(pool_size, held, n, m) == pytest.approx(
+        label_cost._disjoint_agreement(pool_size, held, m, n), abs=1e-12)
+
+
+def test_resampled_agreements_split_by_object_and_by_the_trial_count():
+    def run(outcomes):
+        return [(None, None, 0.0, list(o)) for o in outcomes]
+
+    always, never, marginal = [True] * 10, [False] * 10, [True] * 7 + [False] * 3
+    refs = [run([always, never, marginal]) for _ in range(3)]
+    fasts = [run([[True] * 6, [False] * 6, [True] * 4 + [False] * 2]) for _ in range(2)]
+    out = label_cost.resampled_agreements(refs, fasts, 10, 6, np.random.default_rng(0),
+                                          objects=["can", "can", "remote"])
+    assert out["per_object"]["can"] == {"noise_floor_agreement": 1.0, "label_agreement": 1.0,
+                                        "n_grasps": 2}
+    remote = out["per_object"]["remote"]
+    # the pooled marginal grasp: 21 of 30 reference trials held, 8 of 12 of the protocol's
+    assert remote["noise_floor_agreement"] == pytest.approx(
+        label_cost._disjoint_agreement(30, 21, 10), abs=1e-4)
+    u_ref, u_fast = label_cost._held_chance(30, 21, 10), label_cost._held_chance(12, 8, 6)
+    assert remote["label_agreement"] == pytest.approx(
+        u_ref * u_fast + (1 - u_ref) * (1 - u_fast), abs=1e-4)
+    assert out["trials_only_agreement"] == pytest.approx(
+        (2 + label_cost._disjoint_agreement(30, 21, 6, 10)) / 3, abs=1e-4)

@@ -42,6 +42,11 @@ chance that two disjoint reference runs agree, or a protocol's run and an indepe
 run, follows (:func:`resampled_agreements`). They average over every way of forming the runs,
 so they are less noisy than the pairs; ``gap_se`` is the bootstrap error over grasps of
 ``noise_floor_agreement - label_agreement``, the number the target compares with 0.02.
+``trials_only_agreement`` splits that gap: a run of the protocol's trial count drawn from the
+reference's own pool, against a disjoint reference run, is what the fewer trials (and their
+0.8 rule) cost with the reference's physics; the rest of the gap is the protocol's physics.
+``per_object`` gives the resampled floor and agreement of each object (24 grasps each by
+default: a coarse view, about +-0.04).
 """
 
 from __future__ import annotations
@@ -111,40 +116,63 @@ def _held_chance(pool_size: int, held: int, n: int) -> float:
     return float(hypergeom.sf(need - 1, pool_size, held, n))
 
 
-def _disjoint_agreement(pool_size: int, held: int, n: int) -> float:
-    """Chance that two disjoint runs of n trials drawn from the pool get the same label."""
-    need = math.ceil(0.8 * n - 1e-9)
+def _disjoint_agreement(pool_size: int, held: int, n: int, m: int | None = None) -> float:
+    """Chance that two disjoint runs drawn from the pool, of n and of m trials (m = n by
+    default), get the same label."""
+    m = n if m is None else m
+    need_n, need_m = math.ceil(0.8 * n - 1e-9), math.ceil(0.8 * m - 1e-9)
     total = 0.0
     for first in range(min(n, held) + 1):
         p_first = hypergeom.pmf(first, pool_size, held, n)
         if p_first == 0.0:
             continue
-        second = hypergeom.sf(need - 1, pool_size - n, held - first, n)
-        total += p_first * (second if first >= need else 1.0 - second)
+        second = hypergeom.sf(need_m - 1, pool_size - n, held - first, m)
+        total += p_first * (second if first >= need_n else 1.0 - second)
     return float(total)
 
 
 def resampled_agreements(refs: list, fasts: list, ref_trials: int, fast_trials: int,
-                         rng: np.random.Generator, n_boot: int = 2000) -> dict:
+                         rng: np.random.Generator, n_boot: int = 2000,
+                         objects: list | None = None) -> dict:
     """The module docstring's resampled noise floor and agreement over the grasps whose pooled
-    reference trials fill two runs and whose pooled protocol trials fill one."""
-    floor, agree = [], []
+    reference trials fill two runs and whose pooled protocol trials fill one.
+
+    ``trials_only_agreement``: the chance that a run of ``fast_trials`` drawn from the
+    reference's own pool agrees with a disjoint reference run: what the protocol's trial count
+    and its rule (at least 0.8 of them) would cost with the reference's physics, so that
+    ``floor - trials_only`` is the part of the gap the trial count explains and
+    ``trials_only - agreement`` the part its physics does. ``objects`` (one name per grasp)
+    adds the floor and agreement of each object (``per_object``)."""
+    floor, agree, alone, names = [], [], [], []
     for k in range(len(refs[0])):
         ref_pool = [x for run in refs for x in run[k][3]]
         fast_pool = [x for run in fasts for x in run[k][3]]
         if len(ref_pool) < 2 * ref_trials or len(fast_pool) < fast_trials:
             continue
-        u_ref = _held_chance(len(ref_pool), sum(ref_pool), ref_trials)
+        size, held = len(ref_pool), sum(ref_pool)
+        u_ref = _held_chance(size, held, ref_trials)
         u_fast = _held_chance(len(fast_pool), sum(fast_pool), fast_trials)
-        floor.append(_disjoint_agreement(len(ref_pool), sum(ref_pool), ref_trials))
+        floor.append(_disjoint_agreement(size, held, ref_trials))
         agree.append(u_ref * u_fast + (1.0 - u_ref) * (1.0 - u_fast))
-    floor, agree = np.array(floor), np.array(agree)
+        alone.append(_disjoint_agreement(size, held, fast_trials, ref_trials)
+                     if size >= ref_trials + fast_trials else np.nan)
+        names.append(objects[k] if objects is not None else None)
+    floor, agree, alone = np.array(floor), np.array(agree), np.array(alone)
     boot = rng.integers(0, len(floor), (n_boot, len(floor)))
     gaps = floor[boot].mean(axis=1) - agree[boot].mean(axis=1)
-    return {"noise_floor_agreement": round(float(floor.mean()), 4),
-            "label_agreement": round(float(agree.mean()), 4),
-            "gap": round(float(floor.mean() - agree.mean()), 4),
-            "gap_se": round(float(gaps.std()), 4), "n_grasps": int(len(floor))}
+    out = {"noise_floor_agreement": round(float(floor.mean()), 4),
+           "label_agreement": round(float(agree.mean()), 4),
+           "gap": round(float(floor.mean() - agree.mean()), 4),
+           "gap_se": round(float(gaps.std()), 4), "n_grasps": int(len(floor)),
+           "trials_only_agreement": round(float(np.nanmean(alone)), 4)}
+    if objects is not None:
+        out["per_object"] = {
+            name: {"noise_floor_agreement": round(float(floor[mask].mean()), 4),
+                   "label_agreement": round(float(agree[mask].mean()), 4),
+                   "n_grasps": int(mask.sum())}
+            for name in dict.fromkeys(names)
+            for mask in [np.array([x == name for x in names])]}
+    return out
 
 
 def agreement(a: list, b: list) -> tuple[float, int]:
@@ -241,7 +269,8 @@ def main() -> None:
             "base_rate": [base(f) for f in shaken_runs],
             "shake_cpu_s_per_label": round(cost, 4),
             "resampled": resampled_agreements(refs, shaken_runs, ref_trials,
-                                              preset_trials(name), np.random.default_rng(0))}
+                                              preset_trials(name), np.random.default_rng(0),
+                                              objects=[g["object"] for g in grasps])}
     print(json.dumps({
         "benchmark": "label_cost", "reference": args.reference, "fast": names[0],
         "n_grasps": len(grasps), "objects": len(OBJECTS),
