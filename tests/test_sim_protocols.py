@@ -6,6 +6,7 @@ import pytest
 
 from graspsim.data.config import GenerateConfig
 from graspsim.errors import ConfigError
+from graspsim.schema import held
 from graspsim.sim import ShakeConfig
 from graspsim.sim.config import PRESETS, preset_trials, preset_values
 from graspsim.sim.trajectory import segments, timeline
@@ -42,6 +43,23 @@ def test_the_fast_xy_preset_is_short_at_3_ms_with_five_trials_and_no_vertical_se
     assert line.steps * 5 < 3750 * 10 / 5.5  # under a 5.5th of the reference's steps per grasp
 
 
+def test_the_lean_preset_is_fast_xy_without_the_twist_and_six_trials_of_which_five_hold():
+    lean, fast_xy = ShakeConfig.preset("lean"), ShakeConfig.preset("fast_xy")
+    assert lean.twist_cycles == 0 and fast_xy.twist_cycles == 1
+    assert {k: v for k, v in lean.to_dict().items() if k != "twist_cycles"} == \
+        {k: v for k, v in fast_xy.to_dict().items() if k != "twist_cycles"}
+    assert preset_trials("lean") == 6
+    # 5 of 6 holds (0.83 >= 0.8), 4 of 6 does not: the rule whose chance of a success label
+    # follows 8 of 10's most closely (4 of 5 labels a grasp holding 70% of the time a success
+    # 53% of the time, 8 of 10 38%, 5 of 6 42%)
+    assert held(5 / 6, lean.success_threshold) and not held(4 / 6, lean.success_threshold)
+    line = timeline(lean, lean.scene.timestep)
+    spans = {name: stop - start for name, start, stop in segments(lean, line)}
+    assert spans["twist"] == 0 and spans["shake_x"] > 0
+    assert abs(spans["shake_x"] - spans["shake_y"]) <= 1  # 0.5 s each, rounded to steps
+    assert line.steps * 6 < 3750 * 10 / 6  # under a 6th of the reference's steps per grasp
+
+
 def test_the_short_preset_keeps_the_step_the_closing_and_ten_trials():
     short, ref = ShakeConfig.preset("short"), ShakeConfig()
     assert short.scene == ref.scene and short.close_time == ref.close_time
@@ -58,7 +76,7 @@ def test_presets_take_overrides_and_refuse_unknown_names():
         ShakeConfig.preset("slow")
     with pytest.raises(ConfigError, match="unknown shake setting"):
         ShakeConfig.from_dict({"preset": "fast", "shake_cyles": 2})
-    assert set(PRESETS) == {"reference", "short", "fast", "fast_xy"}
+    assert set(PRESETS) == {"reference", "short", "fast", "fast_xy", "lean"}
     assert preset_values("fast")["lift_time"] == 0.5
 
 
