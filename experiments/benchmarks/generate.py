@@ -8,9 +8,9 @@ the thesis run's first three per object) end to end through :func:`graspsim.data
 a fresh folder. Prints one JSON line:
 
 - ``grasps_per_s_1``, ``grasps_per_s_2``: grasps per wall second with 1 and 2 workers;
-- ``scaling``: their ratio (target >= 1.7 on two free cores);
+- ``scaling``: their ratio (the label-cost target: >= 1.6 on two free cores);
 - ``projected_thesis_seconds``: the config's full task count divided by the throughput with one
-  worker per core (target <= 600);
+  worker per core (the label-cost target: <= 300 on a 2-core machine);
 - ``seconds_per_grasp``: mean wall seconds per grasp of sampling, scoring and shaking (1-worker
   run, so they are not inflated by two workers sharing the machine);
 - ``load_average``: the 1-minute load before and after (other jobs make the numbers noisy).
