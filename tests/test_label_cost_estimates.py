@@ -89,10 +89,14 @@ def test_resampled_agreements_split_by_object_and_by_the_trial_count():
         return [(None, None, 0.0, list(o)) for o in outcomes]
 
     always, never, marginal = [True] * 10, [False] * 10, [True] * 7 + [False] * 3
-    refs = [run([always, never, marginal]) for _ in range(3)]
-    fasts = [run([[True] * 6, [False] * 6, [True] * 4 + [False] * 2]) for _ in range(2)]
+    refs = [run([always, always, never, marginal]) for _ in range(3)]
+    # the second grasp (a cup) has 2 valid protocol trials per run: too few to fill a run of 6,
+    # so it is left out, and the names of the grasps after it must stay with their grasps
+    fasts = [run([[True] * 6, [False] * 2, [False] * 6, [True] * 4 + [False] * 2])
+             for _ in range(2)]
     out = label_cost.resampled_agreements(refs, fasts, 10, 6, np.random.default_rng(0),
-                                          objects=["can", "can", "remote"])
+                                          objects=["can", "cup", "can", "remote"])
+    assert out["n_grasps"] == 3 and set(out["per_object"]) == {"can", "remote"}
     assert out["per_object"]["can"] == {"noise_floor_agreement": 1.0, "label_agreement": 1.0,
                                         "n_grasps": 2}
     remote = out["per_object"]["remote"]

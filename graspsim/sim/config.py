@@ -168,9 +168,10 @@ class ShakeConfig:
 #:   the shorter phases and the 3 ms step (README, "Protocols and what a label costs").
 #: - "lean": "fast_xy" without the twist, with 6 trials (at least 5 must hold: the rule whose
 #:   chance of a success label follows 8 of 10's most closely; 4 of 5 labels marginal grasps a
-#:   success more often, the remote's base rate by 0.09 from the rule alone): 1/5.16 of the
-#:   reference's cost, agreement 0.940 by the pairs, 0.939 resampled (gap 0.016 +- 0.008), of
-#:   which the trial count alone explains 0.007. The remote still moves (base rate 0.26 -> 0.40).
+#:   success more often, raising the remote's base rate by 0.09 from the rule alone): 1/5.16
+#:   of the reference's cost, agreement 0.940 by the pairs (short of the target's 0.943), 0.939
+#:   resampled (gap 0.016 +- 0.008, of which the trial count alone explains 0.007). The remote
+#:   still moves (base rate 0.26 -> 0.40).
 _SHORT = {"approach_time": 0.2, "backoff": 0.03, "close_time": 1.2, "settle_time": 0.1,
           "lift_time": 0.5, "shake_cycles": 1, "twist_cycles": 1, "hold_time": 0.1}
 PRESETS = {
