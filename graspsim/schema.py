@@ -65,3 +65,16 @@ def held(success_rate, threshold: float):
     :data:`SUCCESS_TOLERANCE`), elementwise: a numpy bool for a number, a bool array for an
     array of rates (NaN, a rate without valid trials, is never held)."""
     return np.asarray(success_rate, dtype=float) >= threshold - SUCCESS_TOLERANCE
+
+
+def label_settled(successes: int, failures: int, remaining: int, threshold: float) -> bool:
+    """Whether the label of a grasp with ``successes`` and ``failures`` valid trials so far can
+    no longer change, whatever its ``remaining`` trials give (success, failure or unstable /
+    invalid, which leave the rate's denominator): the sequential decision's stopping rule.
+    Not settled while no trial is valid (every remaining one may be invalid: no label)."""
+    if successes + failures == 0:
+        return remaining == 0
+    lowest = successes / (successes + failures + remaining)  # the rest all fail
+    highest = max(successes / (successes + failures),  # the rest all invalid ...
+                  (successes + remaining) / (successes + failures + remaining))  # ... or hold
+    return bool(held(lowest, threshold)) or not bool(held(highest, threshold))

@@ -54,6 +54,12 @@ class ShakeConfig:
     friction, zero shake phases), recorded apart from the labelled trials (dataset columns
     ``nominal_status``, ``nominal_held``): a cheap simulated surrogate, one trial's cost, that
     never enters the success rate or the label.
+
+    ``sequential_decision``: run a grasp's trials in rounds (in order: trial i is perturbed as
+    without it) and stop once its label can no longer change, whatever the remaining trials
+    give (:func:`graspsim.schema.label_settled`). The label is the one all the trials would
+    give; the recorded success rate, over the trials run, is not (a grasp that always holds
+    stops at 8 of 10 and records 1.0 of 8), so it is off by default.
     """
 
     backoff: float = 0.06
@@ -82,6 +88,7 @@ class ShakeConfig:
     friction_scale: float = 1.0
     scene: SceneSettings = SceneSettings()
     nominal_trial: bool = False
+    sequential_decision: bool = False
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -93,9 +100,9 @@ class ShakeConfig:
             elif f.name == "scene":
                 if not isinstance(value, SceneSettings):
                     raise ConfigError("scene must be a SceneSettings")
-            elif f.name == "nominal_trial":
+            elif f.name in ("nominal_trial", "sequential_decision"):
                 if not isinstance(value, bool):
-                    raise ConfigError(f"nominal_trial must be true or false, got {value!r}")
+                    raise ConfigError(f"{f.name} must be true or false, got {value!r}")
             elif f.name in ("shake_cycles", "twist_cycles"):
                 if not isinstance(value, int) or value < 0:
                     raise ConfigError(f"{f.name} must be a whole number >= 0, got {value!r}")
@@ -135,11 +142,13 @@ class ShakeConfig:
         return cls.from_dict({"preset": name, **overrides})
 
     def to_dict(self) -> dict:
-        """Plain values; ``nominal_trial`` only when on, so configs without it keep their hash."""
+        """Plain values; ``nominal_trial`` and ``sequential_decision`` only when on, so configs
+        without them keep their hash."""
         out = dataclasses.asdict(self)
         out["shake_axes"] = list(self.shake_axes)
-        if not self.nominal_trial:
-            del out["nominal_trial"]
+        for key in ("nominal_trial", "sequential_decision"):
+            if not out[key]:
+                del out[key]
         return out
 
 

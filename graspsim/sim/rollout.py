@@ -17,7 +17,7 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from graspsim.assets.mounted import MountedHand, WristSingularityError
-from graspsim.schema import TRIAL_STATUSES, held
+from graspsim.schema import TRIAL_STATUSES, held, label_settled
 from graspsim.sim.closed import ClosedGrasp, read_closed_grasp
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.contacts import hand_contacts
@@ -243,6 +243,24 @@ class TrialRunner:
             outcomes[i] = out
         return outcomes
 
+    def run_sequential(self, trial, trials: int, nthread: int) -> list[TrialOutcome]:
+        """``[shake] sequential_decision``: trials ``trial(0), trial(1), ...`` (callable: index ->
+        PreparedTrial) in rounds, each the fewest that could settle the label, until it is
+        settled (:func:`graspsim.schema.label_settled`) or all ``trials`` have run."""
+        threshold = self.config.success_threshold
+        outcomes: list[TrialOutcome] = []
+        while len(outcomes) < trials:
+            held_so_far = sum(o.success for o in outcomes)
+            failed = sum(o.status == "failure" for o in outcomes)
+            left = trials - len(outcomes)
+            if label_settled(held_so_far, failed, left, threshold):
+                break
+            size = next((m for m in range(1, left)
+                         if label_settled(held_so_far + m, failed, left - m, threshold)
+                         or label_settled(held_so_far, failed + m, left - m, threshold)), left)
+            outcomes += self.run([trial(len(outcomes) + k) for k in range(size)], nthread)
+        return outcomes
+
     def _failed_at_lift(self, sensordata: np.ndarray) -> bool:
         """At the end of the lift: the object lies on the table, or the hand no longer touches."""
         on_table = self.scene.sensor(sensordata, "object_table")[0] > 0
@@ -337,19 +355,26 @@ class TrialRunner:
               with_closed: bool = True, closing: Closing | None = None) -> ShakeResult:
         """Run ``trials`` perturbed trials of ``grasp`` (trial i perturbed by
         ``default_rng([seed, i])``) on ``nthread`` threads (default: one per trial, up to the
-        CPUs), the nominal trial with ``[shake] nominal_trial``, and, with ``with_closed``, the
-        nominal closing; the label is :func:`graspsim.schema.held` of the success rate.
+        CPUs; with ``[shake] sequential_decision`` only until the label is settled:
+        :meth:`run_sequential`), the nominal trial with ``[shake] nominal_trial``, and, with
+        ``with_closed``, the nominal closing; the label is :func:`graspsim.schema.held` of the
+        success rate.
         ``closing``: the grasp's nominal closing when the caller has it (the sampler's,
         ``SampledGrasp.closing``): the nominal trial and the closed state go on from it instead
         of simulating it again (same outcome either way; a closing of another trial is
         ignored)."""
         start = time.perf_counter()
         model, hand, palm = self.grasp_model(grasp)
-        prepared = [self.prepare(grasp, model, hand, palm,
-                                 perturbation(np.random.default_rng([seed, i]), self.config))
-                    for i in range(trials)]
+
+        def trial(i: int) -> PreparedTrial:
+            return self.prepare(grasp, model, hand, palm,
+                                perturbation(np.random.default_rng([seed, i]), self.config))
+
         nthread = nthread or min(trials, os.cpu_count() or 1)
-        outcomes = self.run(prepared, nthread)
+        if self.config.sequential_decision:
+            outcomes = self.run_sequential(trial, trials, nthread)
+        else:
+            outcomes = self.run([trial(i) for i in range(trials)], nthread)
         nominal = closed = None
         if self.config.nominal_trial or with_closed:
             unperturbed = self.prepare(grasp, model, hand, palm, None)
