@@ -10,6 +10,7 @@ import pytest
 from graspsim.errors import ConfigError
 from graspsim.schema import held, label_settled
 from graspsim.sim import ShakeConfig, TrialRunner, reference_grasp, shake_scene
+from graspsim.sim.outcome import TrialOutcome
 
 
 def _labels_of_every_completion(successes, failures, remaining, threshold):
@@ -22,7 +23,7 @@ def _labels_of_every_completion(successes, failures, remaining, threshold):
     return labels
 
 
-@pytest.mark.parametrize("threshold", [0.8, 0.5, 1.0])
+@pytest.mark.parametrize("threshold", [0.8, 0.5, 1.0, 0.1 * 7])  # 0.7000000000000001
 def test_a_label_is_settled_exactly_when_no_way_the_remaining_trials_end_can_change_it(
         threshold):
     for n in range(0, 7):
@@ -43,6 +44,44 @@ def test_hand_solved_cases_of_the_thesis_rule():
     # 4 held, 1 failed, 1 left: a failure gives 4/6, an invalid trial 4/5 = 0.8: not settled
     assert not label_settled(4, 1, 1, 0.8)
     assert not label_settled(0, 0, 3, 0.8) and label_settled(0, 0, 0, 0.8)
+
+
+class _Scripted(TrialRunner):
+    """The rounds' bookkeeping alone: trial i "ends" as ``script[i]`` says (the physics of the
+    rounds is tested on real grasps below); records each round's size."""
+
+    def __init__(self, script, threshold=0.8):
+        self.config = ShakeConfig(sequential_decision=True, success_threshold=threshold)
+        self.script, self.rounds = script, []
+
+    def run(self, prepared, nthread):
+        self.rounds.append(len(prepared))
+        return [TrialOutcome(self.script[i]) for i in prepared]
+
+
+@pytest.mark.parametrize("script, rounds, label", [
+    (["success"] * 10, [3, 3, 2], True),  # 8 of 10 once 8 held
+    (["failure"] * 10, [3], False),  # three failures: at best 7 of 10
+    # after 1 held and 2 failed, one more failure settles it (at best 7 of 10)
+    (["success", "failure", "failure", "failure"] + ["success"] * 6, [3, 1], False),
+    # 8 of 10 stays possible to the last trial: all of them run, one at a time at the end
+    (["success", "failure", "success", "failure"] + ["success"] * 6, [3, 2, 1, 1, 1, 1, 1],
+     True),
+    # unstable and invalid trials leave the denominator: 7 held of 7 valid with 1 left settles
+    (["success", "invalid", "unstable"] + ["success"] * 7, [3, 2, 2, 2], True),
+    (["invalid"] * 10, [3, 2, 2, 1, 1, 1], None),  # no valid trial: every trial runs, no label
+])
+def test_rounds_are_the_fewest_trials_that_could_settle_the_label(script, rounds, label):
+    runner = _Scripted(script)
+    outcomes = runner.run_sequential(lambda i: i, len(script), 1)
+    assert runner.rounds == rounds
+    assert [o.status for o in outcomes] == script[:sum(rounds)]
+    valid = [o for o in outcomes if o.valid]
+    got = None if not valid else bool(held(sum(o.success for o in valid) / len(valid), 0.8))
+    assert got == label
+    full = [TrialOutcome(s) for s in script if s in ("success", "failure")]
+    assert label == (None if not full else
+                     bool(held(sum(o.success for o in full) / len(full), 0.8)))
 
 
 @pytest.mark.parametrize("grasp_name, trials_run", [("wrap", 5), ("beside", 2)])

@@ -2,11 +2,13 @@
 every label.
 
 On a seeded set of sampled grasps over the nine objects (``--per-object`` each, sampled as
-``label_cost.py`` samples them), every grasp is shaken under ``--preset`` twice with the same
+``label_cost.py`` samples them: with the reference protocol's closing, so the set is the same
+whatever ``--preset``), every grasp is shaken under ``--preset`` twice with the same
 trial seed, all trials and with sequential decision, the tasks interleaved on ``--workers``
 processes. Prints one JSON line: ``speedup`` (CPU seconds of shake trials per grasp, all trials
-/ sequential), ``trials_ratio`` (trials run, the same), ``label_agreement`` (share of grasps with
-the same label: 1.0 by construction, so anything else is a bug), and ``rate_change`` (mean
+/ sequential), ``trials_ratio`` (valid trials run, the same), ``label_agreement`` (share of the
+grasps labelled by all their trials with the same label both ways: 1.0 by construction, so
+anything else is a bug), and ``rate_change`` (mean
 absolute change of the recorded success rate: what the option costs).
 
     .venv/bin/python experiments/benchmarks/sequential.py [--preset reference] [--per-object 6]
@@ -43,7 +45,9 @@ def main() -> None:
     full, early = {"preset": args.preset}, {"preset": args.preset, "sequential_decision": True}
     context = multiprocessing.get_context("spawn")
     with cf.ProcessPoolExecutor(args.workers, mp_context=context) as pool:
-        sampled = list(pool.map(sample_task, [(name, i, args.seed, full) for name in OBJECTS
+        reference = {"preset": "reference"}  # the same grasps whatever --preset
+        sampled = list(pool.map(sample_task, [(name, i, args.seed, reference)
+                                              for name in OBJECTS
                                               for i in range(args.per_object)]))
         tasks = [(s["grasp"], shake, trials, 1000) for s in sampled for shake in (full, early)]
         done = list(pool.map(shake_task, tasks, chunksize=2))

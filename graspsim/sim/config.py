@@ -59,7 +59,7 @@ class ShakeConfig:
     without it) and stop once its label can no longer change, whatever the remaining trials
     give (:func:`graspsim.schema.label_settled`). The label is the one all the trials would
     give; the recorded success rate, over the trials run, is not (a grasp that always holds
-    stops at 8 of 10 and records 1.0 of 8), so it is off by default.
+    stops at 8 of 10 and records 8/8), so it is off by default.
     """
 
     backoff: float = 0.06
