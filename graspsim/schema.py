@@ -75,6 +75,6 @@ def label_settled(successes: int, failures: int, remaining: int, threshold: floa
     if successes + failures == 0:
         return remaining == 0
     lowest = successes / (successes + failures + remaining)  # the rest all fail
-    highest = max(successes / (successes + failures),  # the rest all invalid ...
-                  (successes + remaining) / (successes + failures + remaining))  # ... or hold
+    # the rest all hold (all invalid gives successes / (successes + failures), never more)
+    highest = (successes + remaining) / (successes + failures + remaining)
     return bool(held(lowest, threshold)) or not bool(held(highest, threshold))

@@ -166,12 +166,14 @@ def resampled_agreements(refs: list, fasts: list, ref_trials: int, fast_trials: 
            "gap_se": round(float(gaps.std()), 4), "n_grasps": int(len(floor)),
            "trials_only_agreement": round(float(np.nanmean(alone)), 4)}
     if objects is not None:
-        out["per_object"] = {
-            name: {"noise_floor_agreement": round(float(floor[mask].mean()), 4),
-                   "label_agreement": round(float(agree[mask].mean()), 4),
-                   "n_grasps": int(mask.sum())}
-            for name in dict.fromkeys(names)
-            for mask in [np.array([x == name for x in names])]}
+        names = np.array(names, dtype=object)
+        out["per_object"] = {}
+        for name in dict.fromkeys(names):
+            mask = names == name
+            out["per_object"][name] = {
+                "noise_floor_agreement": round(float(floor[mask].mean()), 4),
+                "label_agreement": round(float(agree[mask].mean()), 4),
+                "n_grasps": int(mask.sum())}
     return out
 
 
