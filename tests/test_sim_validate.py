@@ -71,6 +71,21 @@ def test_an_implicit_drive_lags_where_the_explicit_one_does_not():
     assert euler["lag_per_speed"] * 0.74 < 1e-4 and euler["twist_lag_deg"] < 0.1
 
 
+def test_a_protocol_without_a_twist_is_validated_with_a_wrist_that_does_not_turn():
+    """The lean preset has no twist (twist_cycles = 0): its peaks are zero, and the hand rig
+    then skips the turn instead of dividing by them."""
+    from graspsim.sim.validate import hand_checks
+
+    lean = ShakeConfig.preset("lean")
+    checks = {c.name: c for c in hand_checks(lean)}
+    twist = checks["hand_twist_lag"]
+    assert twist.measured == 0.0 and twist.passed and "no twist" in twist.detail
+    assert checks["hand_accel_lag"].passed and checks["hand_creep 0.5kg 10s"].passed
+    still = rigs.hand_hold(SceneSettings(), accel=0.0, speed=0.0, twist_accel=0.0,
+                           twist_speed=0.0, hold=1.0)
+    assert still["held"] and still["lag_per_speed"] == still["twist_lag_deg"] == 0.0
+
+
 def test_an_overloaded_pinch_slips_and_a_light_one_holds():
     settings, pad = SceneSettings(), rigs.Pad.barrett_distal()
     limit = 2 * 0.6 * 5.0 / rigs.GRAVITY

@@ -305,8 +305,16 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
     before = in_palm().copy()
     run(np.repeat(still[None], int(round(hold / dt)), axis=0))
     creep = float(np.linalg.norm(in_palm() - before))
-    edge = min(0.1, speed / accel / 2.0)
-    acc = acceleration_profile(accel, dt, hold=max(speed / accel - edge, 0.0), edge=edge)
+    def profile(peak_accel: float, peak_speed: float) -> np.ndarray:
+        """Accelerations of a move up to ``peak_speed`` and back to rest; none for a protocol
+        without that motion (no shake axis, no twist)."""
+        if peak_accel <= 0.0 or peak_speed <= 0.0:
+            return np.zeros(0)
+        edge = min(0.1, peak_speed / peak_accel / 2.0)
+        return acceleration_profile(peak_accel, dt, hold=max(peak_speed / peak_accel - edge,
+                                                              0.0), edge=edge)
+
+    acc = profile(accel, speed)
     speeds = np.cumsum(acc) * dt
     poses = np.repeat(palm[None], len(acc), axis=0)
     poses[:, 2, 3] += np.cumsum(speeds) * dt
@@ -325,10 +333,8 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
     def angle(r):
         return float(np.degrees(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))))
 
-    end = poses[-1]
-    edge = min(0.1, twist_speed / twist_accel / 2.0)
-    acc = acceleration_profile(twist_accel, dt, hold=max(twist_speed / twist_accel - edge, 0.0),
-                               edge=edge)
+    end = poses[-1] if len(poses) else palm
+    acc = profile(twist_accel, twist_speed)
     turn = np.cumsum(np.cumsum(acc) * dt) * dt
     twist = np.repeat(end[None], len(acc), axis=0)
     twist[:, :3, :3] = end[:3, :3] @ axis_rotation(np.array([0.0, 0.0, 1.0]), turn)
@@ -340,8 +346,9 @@ def hand_hold(settings: SceneSettings, mass: float = 0.5, mu: float = 0.6,
         mujoco.mj_step(model, data)
         twist_lag = max(twist_lag, angle(before.T @ palm_rotation()))
     warnings = int(sum(w.number for w in data.warning))
-    return {"creep_m": creep, "lag_per_speed": lag / float(speeds.max()),
+    return {"creep_m": creep,
+            "lag_per_speed": lag / float(speeds.max()) if len(speeds) else 0.0,
             "twist_lag_deg": twist_lag, "twist_net_deg": angle(before.T @ palm_rotation()),
             "net_m": net,
-            "peak_speed": float(speeds.max()), "warnings": warnings,
+            "peak_speed": float(speeds.max()) if len(speeds) else 0.0, "warnings": warnings,
             "held": bool(data.xpos[box][2] > 0.9)}

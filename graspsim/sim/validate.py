@@ -174,9 +174,10 @@ def hand_checks(config: ShakeConfig) -> list[Check]:
               "tenth of max_slip"),
         Check("hand_twist_lag", held["twist_lag_deg"] if not held["warnings"]
               else float("nan"), config.max_rotation / 10, 0.0, "deg", kind="max",
-              detail=f"rotation of the held box in the palm while the wrist twists at the "
-              f"twist's peak ({twist_accel:.0f} rad/s^2 up to {twist_speed:.1f} rad/s); bound: "
-              "a tenth of max_rotation"),
+              detail=(f"rotation of the held box in the palm while the wrist twists at the "
+                      f"twist's peak ({twist_accel:.0f} rad/s^2 up to {twist_speed:.1f} rad/s)"
+                      if twist_speed > 0 else "the protocol has no twist (twist_cycles = 0): "
+                      "the wrist does not turn") + "; bound: a tenth of max_rotation"),
     ]
     for finger in FINGERS:
         force = hand_measure.fingertip_force(finger, 0.6, options=config.scene)
