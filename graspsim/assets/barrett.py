@@ -1,7 +1,9 @@
 """The Barrett hand's named numbers, importable without MuJoCo (the metrics use them): its
 fingers, its joint limits and its full-closing finger command, as ``models/barrett/barrett.xml``
-sets them (tests/test_hand.py checks the limits against the compiled model;
-reference/barrett-hand.md gives their source).
+sets them (tests/test_hand.py checks the limits against the compiled model). The limits' sources
+(models/barrett/README.md, log 2): proximal 0..2.44 rad and distal 0..0.84 rad (140 and 48 deg) as
+in the public Barrett URDFs (jhu-lcsr bhand_model, RobotnikAutomation barrett_hand_common,
+dexsuite dex-urdf); the spread 0..pi as in GraspIt!'s ``models/robots/Barrett/Barrett.xml``.
 """
 
 from __future__ import annotations

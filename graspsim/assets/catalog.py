@@ -4,9 +4,9 @@ Physical friction (``friction``) is the sliding coefficient of the Barrett's rub
 object's material, the value MuJoCo uses for every contact of the object (its geoms carry
 ``priority="1"``, so their friction wins over the hand's and the table's). Dry rubber on rigid
 plastics, cardboard, painted metal and glass is typically 0.5-1.0 (engineering handbooks); the
-values below sit in that range. ``graspit_mu`` is GraspIt!'s own table
-(reference/graspit-energy.md) for the object's material against the Barrett's links ("wood"),
-used by the surrogate energies only.
+values below sit in that range. ``graspit_mu`` is GraspIt!'s own static friction table
+(``World::setDefaults`` in GraspIt!'s ``src/world.cpp``) for the object's material against the
+Barrett's links ("wood"), used by the surrogate energies only.
 """
 
 from __future__ import annotations
@@ -107,7 +107,8 @@ CATALOG: dict[str, ObjectSpec] = {
              "Mass 0.30 kg: the wire's volume (1.17e-4 m^3) at 2,570 kg/m^3, an aluminium "
              "cable or light spring.",
              "Decomposed at threshold 0.03: at CoACD's default 0.05 about 11% of the hulls lie "
-             "outside the wire (reference/coacd.md)."),
+             "outside the wire (measured with CoACD 1.0.14 on a 4,800-triangle coil of this "
+             "size; 4.5% at 0.03)."),
             decomposition=FINE,
             rgba=(0.6, 0.6, 0.65, 1.0),
         ),

@@ -25,7 +25,9 @@ import numpy as np
 
 from graspsim.schema import held
 
-#: Physical anchors (../shared/reference/shake-tests.md).
+#: Physical anchors: the thesis lab's physical replication (OSUrobotics/
+#: automatic_barrett_grasp_replication, ``grasp_data/grasp_list.csv``: 72 BarrettHand grasps of
+#: the nine objects, 8 trials each): 32 of the 72 at >= 0.8, 18 strictly between 0 and 1.
 ANCHORS = {
     "physical_base_rate": 0.44,        # share of grasps at >= 0.8, OSU replication
     "physical_intermediate": 0.25,     # "about a quarter in between"

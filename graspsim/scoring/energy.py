@@ -1,7 +1,10 @@
 """GraspIt!'s planner energies, computed from arrays of contact distances and normals.
 
 Lower is better. The four energies, by the names of ``graspsim.schema.ENERGY_NAMES``, are those of
-GraspIt!'s ``src/EGPlanner/energy/*`` as restated in ``reference/graspit-energy.md``:
+GraspIt!'s ``src/EGPlanner/energy/`` (graspit-simulator/graspit): ``contactEnergy.cpp``
+(``ContactEnergy::energy``), ``potentialQualityEnergy.cpp`` (with its
+``potentialQualityScalingFunction``), ``guidedPotentialQualityEnergy.cpp`` and
+``autoGraspQualityEnergy.cpp``:
 
 ``contact``
     ``mean_i [dist_i + 50 * (1 - cos theta_i)]`` in millimetres, over the virtual contacts.

@@ -1,8 +1,14 @@
 """The thesis' eleven grasp metrics (Table 3.1), as formulas on points and angles.
 
-Each function states the exact definition implemented and its range; the definitions are those of
-``reference/grasp-metrics.md`` (operational where the original formula is not public). Inputs are
-SI: metres and radians. Notation:
+Each function states the exact definition implemented and its range. The metrics are those of the
+thesis' Table 3.1 (Unrath 2014, after Goins et al.), which draws on Balasubramanian et al.,
+"Physical human interactive guidance: identifying grasping principles from human-planned grasps"
+(IEEE T-RO 2012; skewness), Roa & Suarez, "Grasp quality measures: review and performance"
+(Autonomous Robots 2015; grasp-polygon shape, posture) and Ferrari & Canny, "Planning optimal
+grasps" (ICRA 1992) as GraspIt! implements it (the wrench-space metrics). Several original
+formulas are not public: there the definition here is an operational one, chosen to match Table
+3.1's stated range and direction (larger, smaller or mid-range better). Inputs are SI: metres and
+radians. Notation:
 
 - ``fingertips`` p1, p2, p3: the most distal contact of each finger (its fingertip position when
   the finger touches nothing), ``(..., 3, 3)`` metres, one row per finger;

@@ -2,18 +2,20 @@
 
 Pure numerics (numpy + scipy's qhull), no MuJoCo: everything here works on arrays of contact
 points and normals, so both the simulator's real contacts and GraspIt!-style virtual contacts can
-be scored. The facts reproduced are those of GraspIt! (src/gws.cpp, src/contact/*), restated in
-``reference/graspit-energy.md``:
+be scored. The facts reproduced are those of GraspIt!'s source (graspit-simulator/graspit):
 
 - a point contact's friction cone is approximated by 8 edges
-  ``f_k = n + mu * (cos(2 pi k / 8) t1 + sin(2 pi k / 8) t2)`` with unit normal force;
+  ``f_k = n + mu * (cos(2 pi k / 8) t1 + sin(2 pi k / 8) t2)`` with unit normal force
+  (``src/contact/pointContact.cpp``, ``PointContact::setUpFrictionEdges``);
 - an edge's torque is ``(r x f_k) / r_max``, ``r`` = contact point - object centre of mass and
   ``r_max`` = the largest distance from the centre of mass to a vertex of the object, so wrenches
-  are dimensionless;
+  are dimensionless (``src/contact/contact.cpp``, ``Contact::wrenchFromFrictionEdge``);
 - the L1 GWS is the convex hull of the union of all edge wrenches (total normal force <= 1), the
   L-infinity GWS the hull of the Minkowski sum of each contact's ``{0} u edges`` (each normal
-  force <= 1; GraspIt!'s ``minkowskiSum`` includes the "no contribution" term);
-- epsilon is the distance from the origin to the nearest facet of the hull.
+  force <= 1; GraspIt!'s ``minkowskiSum`` includes the "no contribution" term) (``src/gws.cpp``,
+  ``L1GWS::build`` and ``LInfGWS::build``);
+- epsilon is the distance from the origin to the nearest facet of the hull
+  (``src/quality/qualEpsilon.cpp``, ``QualEpsilon::evaluate``).
 
 Conventions (graspsim's, where GraspIt! is silent or differs):
 
@@ -26,7 +28,8 @@ Conventions (graspsim's, where GraspIt! is silent or differs):
   coplanar, duplicate contacts), or any qhull failure -- gives ``gws_epsilon = -1`` and
   ``volume = 0``. (GraspIt! keeps the hull volume of a non-force-closure grasp; graspsim reports 0
   so that "volume" always means "volume of a grasp that holds".) No qhull error escapes.
-- qhull runs with joggle (``QJ``), as the brief for GraspIt! states; joggle is deterministic.
+- qhull runs with joggle (``QJ``), graspsim's choice; joggle is deterministic. (GraspIt!'s
+  ``GWS::buildHyperplanesFromWrenches`` in ``src/gws.cpp`` passes ``Qx C-0.0001`` instead.)
 """
 
 from __future__ import annotations

@@ -52,7 +52,8 @@ PINCH_FORCES = (5.0, 15.0)
 #: Slip (m) under which a pinched box counts as held; rotation (deg) for the twist.
 HELD_SLIP = 1e-3
 HELD_ROTATION = 1.0
-#: The Barrett's free closing time (s) per its specification (../shared/reference).
+#: The Barrett's free closing time (s): about 1 s per Barrett Technology's BH8-series
+#: (BH8-280/282) specification.
 CLOSING_TIME_S = 1.0
 
 
