@@ -1,21 +1,34 @@
 # graspsim: two entry points, both usable on a fresh machine.
 #   make run   create .venv if missing, install graspsim, run the main job
 #   make test  create .venv if missing, install graspsim, run the test suite
+# The install is the lock's: requirements.lock holds the exact versions (with hashes) of every
+# package the tests and `make run` were verified with; pyproject.toml keeps ranges for people who
+# use graspsim as a library. `make lock` refreshes the lock and says which pinned outputs moved.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+LOCK   := requirements.lock
+# The lock's maintainer tool, in its own environment (not part of graspsim's).
+LOCK_VENV  := .venv-lock
+PIP_TOOLS  := pip-tools==7.6.2
+# `make lock` upgrades every package; `make lock LOCK_ARGS="--upgrade-package mujoco==4.2.0"`
+# moves one package (and what it needs), keeping the rest.
+LOCK_ARGS  ?= --upgrade
 # Offscreen rendering without a display (figures, graspsim render): Mesa's EGL, no GPU needed.
 export MUJOCO_GL ?= egl
 
-.PHONY: run test install lint clean
+.PHONY: run test install lock pin lint clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
 
-$(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet -e ".[dev]"
+# --require-hashes: every package (and its dependencies) must be in the lock, at its version and
+# with a matching hash, or pip refuses; graspsim itself is built with the locked setuptools.
+$(STAMP): $(PY) pyproject.toml $(LOCK)
+	$(PY) -m pip install --quiet --require-hashes -r $(LOCK)
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(PY) -m pip check
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -26,8 +39,21 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 --durations=15 -rs
 
+lock:
+	test -x $(LOCK_VENV)/bin/pip-compile || \
+		{ $(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS); }
+	$(LOCK_VENV)/bin/pip-compile --quiet $(LOCK_ARGS) --extra=dev --generate-hashes \
+		--allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links \
+		--output-file=$(LOCK) requirements-build.in pyproject.toml
+	$(MAKE) install
+	$(PY) tests/data/pinned/make_pinned.py --check
+
+# Re-pin the pinned outputs (tests/data/pinned) in this environment: only for a deliberate change.
+pin: $(STAMP)
+	$(PY) tests/data/pinned/make_pinned.py
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check graspsim tests experiments
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) $(LOCK_VENV) .pytest_cache
