@@ -154,3 +154,24 @@ def test_coacd_is_seeded_and_parts_obey_the_vertex_limit():
     assert all(len(p) <= 64 for p in pieces)
     kept = sum(trimesh.convex.convex_hull(p).volume for p in pieces)
     assert kept >= 0.98 * trimesh.convex.convex_hull(rings).volume
+
+
+def test_the_build_key_moves_with_every_physical_input(monkeypatch):
+    """A changed friction, GraspIt! coefficient, mass or scale re-derives the object folder (its
+    model.xml carries the friction), so a catalog edit cannot leave stale files in use."""
+    import dataclasses
+
+    from graspsim.assets import catalog
+    from graspsim.assets.objects import _build_key, prepare_mesh
+
+    spec = catalog.CATALOG["soda_can"]
+    mesh = prepare_mesh(spec.builder(), spec.name)
+    key = _build_key(mesh, spec)
+    assert _build_key(mesh, spec) == key
+    assert _build_key(mesh, dataclasses.replace(spec, mass=spec.mass * 1.1)) != key
+    assert _build_key(mesh, dataclasses.replace(spec, scale=2.0)) != key
+    monkeypatch.setitem(catalog.PAD_FRICTION, spec.material, spec.friction * 1.1)
+    assert _build_key(mesh, spec) != key
+    monkeypatch.undo()
+    monkeypatch.setitem(catalog.GRASPIT_MU, spec.graspit_material, spec.graspit_mu * 1.1)
+    assert _build_key(mesh, spec) != key

@@ -36,6 +36,8 @@ class ObjectSpec:
     riser : None, or (x, y, z) metres: the object is presented on a box post of this size
         standing on the table, centred under its centre of mass (its resting pose rises by z),
         so that fingers can close under the edges of a flat object (see :data:`RISER_NOTE`).
+    scale : the factor the source mesh was scaled by to metres (1 for the built-in objects,
+        whose meshes are made in metres; ``--scale`` for a user's mesh).
     """
 
     name: str
@@ -49,6 +51,7 @@ class ObjectSpec:
     decomposition: DecompositionParams = DecompositionParams()
     rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
     riser: tuple[float, float, float] | None = None
+    scale: float = 1.0
 
     @property
     def friction(self) -> float:

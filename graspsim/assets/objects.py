@@ -75,6 +75,7 @@ class ObjectModel:
     resting_pos (3,) metres and resting_quat (4,) w x y z: the pose on a table whose top is z = 0.
     riser : None, or (3,) metres, the size of the box post the object is presented on (the
     shake scene stands it on the table under the com and raises the object by its height).
+    scale : the factor its source mesh was scaled by to metres (1 for the built-in objects).
     """
 
     name: str
@@ -96,6 +97,7 @@ class ObjectModel:
     fidelity: dict
     builtin: bool
     riser: np.ndarray | None = None
+    scale: float = 1.0
 
     @property
     def mjcf(self) -> Path:
@@ -139,6 +141,7 @@ class ObjectModel:
             "resting_pos": self.resting_pos.tolist(),
             "resting_quat": self.resting_quat.tolist(),
             "riser": None if self.riser is None else self.riser.tolist(),
+            "scale": self.scale,
             "mjcf": str(self.mjcf),
             "scene": str(self.scene),
         }
@@ -161,6 +164,7 @@ def read_object(folder: Path) -> ObjectModel:
         resting_quat=arr(meta["resting_quat"]), part_files=tuple(meta["parts"]),
         fidelity=meta["fidelity"], builtin=meta["builtin"],
         riser=None if meta.get("riser") is None else arr(meta["riser"], dtype=float),
+        scale=float(meta.get("scale", 1.0)),
     )
 
 
@@ -267,7 +271,8 @@ def _pipeline_digest() -> str:
 def _build_key(mesh: trimesh.Trimesh, spec: ObjectSpec) -> str:
     payload = json.dumps({
         "format": FORMAT_VERSION, "code": _pipeline_digest(), "mesh": mesh_digest(mesh),
-        "mass": spec.mass,
+        "mass": spec.mass, "friction": spec.friction, "graspit_mu": spec.graspit_mu,
+        "scale": spec.scale,
         "material": spec.material, "graspit": spec.graspit_material, "rgba": spec.rgba,
         "decomposition": decomposition_key(mesh, spec.decomposition), "name": spec.name,
         "notes": spec.notes, "description": spec.description,
@@ -387,7 +392,7 @@ def _write_folder(folder: Path, name: str, mesh: trimesh.Trimesh, spec: ObjectSp
         "graspit_material": spec.graspit_material, "graspit_mu": spec.graspit_mu,
         "resting_pos": rest_pos.tolist(), "resting_quat": rest_quat.tolist(),
         "parts": part_files, "fidelity": fidelity, "size_mm": list(spec.size_mm),
-        "riser": None if spec.riser is None else list(spec.riser),
+        "riser": None if spec.riser is None else list(spec.riser), "scale": spec.scale,
         "build_key": key, "graspsim": __version__, "coacd": coacd_version(),
         "format": FORMAT_VERSION,
     }
@@ -480,7 +485,7 @@ def user_object(path: str | os.PathLike, mass: float, name: str | None = None,
         name=name, builder=None, mass=float(mass), material=material,
         graspit_material={"cardboard": "wood"}.get(material, material),
         size_mm=tuple(float(1000 * e) for e in mesh.extents),
-        description=f"user object from {path.name}",
+        description=f"user object from {path.name}", scale=float(scale),
         notes=(f"Source: {path} (scale {scale:g}).", *(f"Input: {n}." for n in notes)),
     )
     return UserObject(name, mesh, spec, tuple(notes))
