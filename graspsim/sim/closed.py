@@ -71,6 +71,25 @@ class ClosedGrasp:
             **({"joints": self.joints.tolist()} if self.joints is not None else {}),
         }
 
+    @classmethod
+    def from_dict(cls, data: dict) -> ClosedGrasp:
+        """The closed grasp :meth:`to_dict` wrote (floats round-trip exactly through JSON), so
+        a closed state can be stored and scored again without simulating it."""
+        arr = np.asarray
+        contacts = data.get("contacts", [])
+        return cls(
+            grasp=Grasp.from_dict(data["grasp"]), palm_pose=arr(data["palm_pose"], dtype=float),
+            object_pose=arr(data["object_pose"], dtype=float), spread=float(data["spread"]),
+            proximal=arr(data["proximal"], dtype=float), distal=arr(data["distal"], dtype=float),
+            fingertips=arr(data["fingertips"], dtype=float),
+            contact_points=arr([c["point"] for c in contacts], dtype=float).reshape(-1, 3),
+            contact_normals=arr([c["normal"] for c in contacts], dtype=float).reshape(-1, 3),
+            contact_forces=arr([c["force"] for c in contacts], dtype=float),
+            contact_links=tuple(c["link"] for c in contacts),
+            table_links=tuple(data.get("table_links", ())),
+            joints=None if data.get("joints") is None else arr(data["joints"], dtype=float),
+        )
+
 
 def read_closed_grasp(scene, hand, model: mujoco.MjModel, data: mujoco.MjData,
                       grasp: Grasp) -> ClosedGrasp:
