@@ -17,3 +17,21 @@ def user_objects(tmp_path, monkeypatch):
     root = tmp_path / "user_objects"
     monkeypatch.setenv("GRASPSIM_OBJECTS_DIR", str(root))
     return root
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Say which comparison the pinned-behaviour tests ran, and why."""
+    import json
+    from pathlib import Path
+
+    from graspsim.environment import bitwise_differences
+
+    pins = Path(__file__).parent / "data" / "pinned" / "environment.json"
+    changes = bitwise_differences(json.loads(pins.read_text()))
+    if not changes:
+        line = ("pinned outputs: compared bit for bit and by the equivalence checks (this "
+                "environment is the pins')")
+    else:
+        line = ("pinned outputs: equivalence checks only, the bit-for-bit comparison needs the "
+                "pins' environment, and this one differs: " + "; ".join(changes))
+    terminalreporter.write_line(line)
