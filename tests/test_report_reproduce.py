@@ -156,4 +156,9 @@ def test_reproduce_quick_end_to_end(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--quiet", "--workers", "2", "--out", str(out)]) == 0
     provenance = json.loads((out / "reproduce.json").read_text())
     assert provenance["generate"]["new"] == 0 and provenance["generate"]["complete"]
+    # it names the objects and hand the labels belong to, as the dataset's manifest does
+    made_from = provenance["provenance"]
+    assert set(made_from["objects"]) == set(provenance["generate"]["config"]["dataset"]["objects"])
+    assert all(len(o["digest"]) == 64 and o["mass"] > 0 for o in made_from["objects"].values())
+    assert made_from["hand"]["name"] == "barrett" and len(made_from["hand"]["digest"]) == 64
     assert not [p for p in out.iterdir() if p.name.startswith(".reproduce-")]

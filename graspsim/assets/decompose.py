@@ -213,6 +213,9 @@ def write_parts(folder: Path, name: str, parts: list[trimesh.Trimesh], key: str,
     names = []
     for i, part in enumerate(parts):
         rel = f"parts/{name}_{i:03d}.obj"
+        # named as a part read back from the cache is, so that a fresh decomposition and a
+        # cached one write the same bytes (the dataset provenance digests these files)
+        part.metadata["name"] = Path(rel).name
         part.export(folder / rel, file_type="obj", digits=8)
         names.append(rel)
     record = {

@@ -1,9 +1,10 @@
-"""``graspsim verify DIR``: check a dataset folder against its manifest's checksums.
+"""``graspsim verify DIR``: check a dataset folder against its manifest's checksums and provenance.
 
 Check every shard of a graspsim generate folder against the SHA-256, size and row count its
-manifest recorded, that no shard is unknown to the manifest, and that the journal agrees with the
-manifest. Exit status 0 when the folder is sound, 1 when something is wrong (the message says how
-to rebuild it), 2 when it is no dataset.
+manifest recorded, that no shard is unknown to the manifest, that the journal agrees with the
+manifest, and that the objects and hand it was made with are the ones here (their digests, as the
+manifest recorded them). Exit status 0 when the folder is sound, 1 when something is wrong or an
+object or hand changed (the message names it and says what to do), 2 when it is no dataset.
 """
 
 from __future__ import annotations
@@ -40,5 +41,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     for problem in report.problems:
         print(f"problem: {problem}")
     summary = report.to_dict()
-    print(f"{args.dataset}: " + ("sound" if report.ok else "DAMAGED: " + summary["fix"]))
+    verdict = "sound" if report.ok else (
+        "DAMAGED: " if len(report.problems) > len(report.changed) else "CHANGED: ")
+    print(f"{args.dataset}: {verdict}" + ("" if report.ok else summary["fix"]))
     return 0 if report.ok else 1

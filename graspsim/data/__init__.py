@@ -6,6 +6,7 @@
   process pool and the Dask executor;
 - :mod:`~graspsim.data.record`: the record of a grasp, its columns and units;
 - :mod:`~graspsim.data.dataset`: the output directory (manifest, journal, shards), resume;
+- :mod:`~graspsim.data.provenance`: the objects, hand and machine a dataset was made from;
 - :mod:`~graspsim.data.generate`: the job itself; :mod:`~graspsim.data.export`: flat CSV.
 
 ``generate(load_config("experiments/quick.toml"), "runs/quick", workers=2)`` is

@@ -2,7 +2,8 @@
 
 Layout of ``DIR``::
 
-    DIR/_manifest.json                 config, its hash, seeds, versions, counts (atomic writes)
+    DIR/_manifest.json                 config, its hash, seeds, versions, counts, provenance
+                                       (objects, hand, machine: data/provenance.py; atomic writes)
     DIR/part-000-soda_can.parquet      the labelled grasps (status ok) of object 0, by index
     DIR/part-001-water_bottle.parquet  ... one shard per object, in config order
     DIR/_rejected.arrow                unlabelled, unsampled and error records (Arrow IPC file,
@@ -29,9 +30,9 @@ interrupted: rows are sorted by the object's place in the config, then by index.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime
 import fcntl
-import importlib.metadata
 import json
 import os
 import shutil
@@ -43,6 +44,8 @@ import pyarrow as pa
 import pyarrow.ipc as pa_ipc
 import pyarrow.parquet as pq
 
+from graspsim import environment
+from graspsim.data import provenance
 from graspsim.data.config import GenerateConfig
 from graspsim.data.jobs import make_tasks, object_key
 from graspsim.data.record import schema
@@ -68,13 +71,7 @@ class DatasetDirError(GraspsimError):
 
 def package_versions() -> dict[str, str | None]:
     """Installed versions of :data:`PACKAGES` (None when not installed)."""
-    out = {}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
+    return environment.package_versions(PACKAGES)
 
 
 def _now() -> str:
@@ -198,6 +195,7 @@ class DatasetStore:
             self._delete_dataset()
             old = None
         self._load_journal()
+        self._check_provenance(old)
         if old is not None:
             versions = package_versions()
             changed = {k: (old.get("versions", {}).get(k), v) for k, v in versions.items()
@@ -217,6 +215,28 @@ class DatasetStore:
         self.manifest["complete"] = self.complete
         self._write_manifest()
         self._journal = open(root / JOURNAL_DIR / JOURNAL, "ab")  # noqa: SIM115
+
+    def _check_provenance(self, old: dict | None) -> None:
+        """Record this job's objects and hand (:mod:`graspsim.data.provenance`) and give every
+        task their digests; refuse to resume a dataset begun with other object or hand files."""
+        ds = self.config.dataset
+        self.provenance = provenance.dataset_provenance(list(ds.objects), ds.hand)
+        self.tasks = [dataclasses.replace(t, expected=provenance.job_digests(
+            self.provenance, t.object)) for t in self.tasks]
+        recorded = (old or {}).get("provenance")
+        if old is None or not self.records:
+            return
+        if recorded is None:
+            self.warnings.append("resuming a dataset whose manifest records no object or hand "
+                                 "digests (made before graspsim recorded them): nothing checks "
+                                 "that its objects are the ones it was begun with")
+            return
+        moved = provenance.changes(recorded, self.provenance)
+        if moved:
+            raise DatasetDirError(
+                f"--out {self.root}: " + "; ".join(moved) + ": resuming would mix grasps of "
+                "both in one dataset; rebuild the object (or restore the hand) as it was, or "
+                "generate into another --out (or pass --overwrite to delete this dataset)")
 
     def _delete_dataset(self) -> None:
         """Delete this module's files (and only them) from the folder."""
@@ -248,6 +268,7 @@ class DatasetStore:
                           "object_key = first 4 bytes of sha256(object name), big-endian",
             },
             "graspsim_version": __version__, "versions": package_versions(),
+            "provenance": self.provenance,
             "created": _now(), "tasks": len(self.tasks), "complete": False,
         }
 

@@ -37,6 +37,7 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 
 from graspsim.data.config import GenerateConfig
+from graspsim.data.provenance import ProvenanceError, check_task
 from graspsim.errors import GraspsimError
 from graspsim.sim.config import SamplerConfig, ShakeConfig
 
@@ -79,6 +80,9 @@ class Task:
     role: str = ""
     batch: int = -1
     hand: str = "barrett"
+    #: (object digest, hand digest) of the job's files; the worker refuses the task when its
+    #: own differ (:func:`graspsim.data.provenance.check_task`); None: not checked.
+    expected: tuple[str, str] | None = dataclasses.field(default=None, compare=False)
 
     def scoring(self) -> Task:
         """This grasp's "score" task."""
@@ -139,7 +143,8 @@ def run_task(task: Task) -> dict:
     """Sample, score and shake one grasp (or only its ``task.stage``); return its record
     (JSON-ready dict, see :mod:`graspsim.data.record`). Never raises for a grasp: a grasp that
     cannot be sampled gives status "unsampled", any other failure status "error" with the
-    reason; a "score" task gives status "untested"."""
+    reason; a "score" task gives status "untested". Raises ProvenanceError, before any grasp
+    is run, when this machine's object or hand files differ from the job's."""
     from graspsim.data.record import (
         error_record,
         grasp_record,
@@ -149,6 +154,7 @@ def run_task(task: Task) -> dict:
     from graspsim.scoring import score
     from graspsim.sim.sampling import SamplingError
 
+    check_task(task.object, task.hand, task.expected)
     if task.stage == "shake":
         return _shake_untested(task)
 
@@ -326,7 +332,9 @@ class DaskExecutor:
                 break
             try:
                 record = future.result()
-            except Exception as exc:  # noqa: BLE001 - run_task itself never raises
+            except ProvenanceError:
+                raise  # the worker's files differ from the job's: its message says the fix
+            except Exception as exc:  # noqa: BLE001 - run_task raises only ProvenanceError
                 raise WorkerDied(
                     f"a Dask worker failed ({type(exc).__name__}: {exc}); the grasps done are "
                     "saved, run the same command again to resume") from None

@@ -2,7 +2,9 @@
 
 Checks every file the manifest vouches for (SHA-256 and size, :mod:`graspsim.integrity`), that
 each shard opens and holds the recorded number of rows, that no shard is unknown to the
-manifest, and that the journal's records parse and agree with the manifest's counts.
+manifest, that the journal's records parse and agree with the manifest's counts, and that the
+objects and hand the dataset was made with are the ones here (the manifest's provenance,
+:mod:`graspsim.data.provenance`: a rebuilt object or an edited hand is a problem).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import pyarrow as pa
 import pyarrow.ipc as pa_ipc
 import pyarrow.parquet as pq
 
+from graspsim.data import provenance
 from graspsim.data.dataset import JOURNAL, JOURNAL_DIR, REJECTED, UNTESTED, read_manifest
 from graspsim.integrity import _fix, planned_tests, problems, recorded
 
@@ -28,6 +31,8 @@ class VerifyReport:
     problems: list[str]
     notes: list[str]
     files: dict[str, dict]
+    #: objects or hand that differ from those the dataset was made with (problems too)
+    changed: list[str] = dataclasses.field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -35,10 +40,18 @@ class VerifyReport:
         return not self.problems
 
     def to_dict(self) -> dict:
-        """The report as JSON-ready data, with the command that rebuilds a damaged folder."""
+        """The report as JSON-ready data, with the command that rebuilds a damaged folder (or,
+        when only its objects or hand changed, what to do about them)."""
+        damaged = len(self.problems) > len(self.changed)
+        fix = _fix(self.root) if damaged else (CHANGED_FIX if self.changed else None)
         return {"dataset": str(self.root), "ok": self.ok, "problems": self.problems,
-                "notes": self.notes, "files": self.files,
-                "fix": _fix(self.root) if self.problems else None}
+                "changed": self.changed, "notes": self.notes, "files": self.files, "fix": fix}
+
+
+#: What to do when the objects or hand here are not the dataset's.
+CHANGED_FIX = ("the folder is intact, but its labels belong to the objects and hand its manifest "
+               "records: rebuild the changed object (or restore the hand) as it was, or "
+               "generate the dataset again into a new --out")
 
 
 def _rows(path: Path) -> int:
@@ -101,4 +114,14 @@ def verify(root: str | Path) -> VerifyReport:
         else:
             notes.append(f"incomplete: {len(ids)} of {manifest.get('tasks')} grasps done (rerun "
                          "'graspsim generate' to resume)")
-    return VerifyReport(root, found, notes, files)
+    changed: list[str] = []
+    recorded_provenance = manifest.get("provenance")
+    if recorded_provenance is None:
+        notes.append("the manifest records no object or hand digests (a dataset made before "
+                     "graspsim recorded them): its objects and hand are not checked")
+    else:
+        here, unchecked = provenance.current(recorded_provenance)
+        changed = provenance.changes(recorded_provenance, here)
+        found += changed
+        notes += unchecked
+    return VerifyReport(root, found, notes, files, changed)

@@ -168,5 +168,6 @@ def report_markdown(table, grasps, result, findings, tables, figures, manifest, 
               "- `findings.json`: the findings with their numbers",
               "- `fidelity.json`: the fidelity numbers and the physics validation",
               "- `trust.json`: the trust section's records",
-              "- `reproduce.json`: configs, versions, timings", ""]
+              "- `reproduce.json`: configs, versions, timings, the objects and hand (physics, "
+              "digests)", ""]
     return "\n".join(lines)

@@ -157,7 +157,9 @@ class StageLog:
 
 def provenance(settings: ReproduceSettings, generated, manifest, result, seconds,
                dropped) -> dict:
-    """``reproduce.json``: configs, config hash, versions, dataset counts, stage seconds."""
+    """``reproduce.json``: configs, config hash, versions, dataset counts, stage seconds, and
+    the dataset's provenance (its objects' physics and digests, the hand's digest, the machine:
+    :mod:`graspsim.data.provenance`)."""
     from graspsim import __version__
 
     return json_ready({
@@ -174,4 +176,5 @@ def provenance(settings: ReproduceSettings, generated, manifest, result, seconds
         "energy_thresholds_left_out": {f"{t:g}": why for t, why in dropped.items()},
         "seconds": seconds,
         "machine": {"cpus": os.cpu_count()},
+        "provenance": manifest.get("provenance"),
     })
