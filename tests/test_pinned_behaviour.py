@@ -69,6 +69,15 @@ def _bit_for_bit(before, after) -> None:
             "bit-for-bit comparison in the pins' environment: these outputs moved")
 
 
+def _equivalent(before, after, rtol: float, atol: float = 0.0) -> None:
+    """The equivalence check: every number within ``rtol`` (relative) or ``atol``, the rest
+    equal."""
+    moved = eq.close_differences(before, after, rtol, atol)
+    assert moved == [], (
+        f"equivalence check (rtol {rtol:g}, atol {atol:g}, tests/data/pinned/equivalence.py): "
+        f"these outputs moved beyond tolerance")
+
+
 @pytest.fixture(scope="module")
 def pinned_rows():
     return _pinned("rows.json")
@@ -99,7 +108,7 @@ def test_learning_records_are_pinned():
     after = po.learning_records()
     assert len(after["summary"]) == len(before["summary"]) > 0
     _bit_for_bit(before, after)
-    assert eq.close_differences(before, after, eq.LEARNING_RTOL, eq.LEARNING_ATOL) == []
+    _equivalent(before, after, eq.LEARNING_RTOL, eq.LEARNING_ATOL)
 
 
 def test_objects_derived_physics_are_pinned():
@@ -107,7 +116,7 @@ def test_objects_derived_physics_are_pinned():
     after = po.object_physics(list(before))
     assert all(v["model_xml_as_built"] for v in after.values())
     _bit_for_bit(before, after)
-    assert eq.close_differences(before, after, eq.OBJECT_RTOL) == []
+    _equivalent(before, after, eq.OBJECT_RTOL)
 
 
 def test_scores_of_pinned_closed_states_are_pinned():
@@ -116,7 +125,7 @@ def test_scores_of_pinned_closed_states_are_pinned():
     before = [s["score"] for s in states]
     after = po.rescored(states)
     _bit_for_bit(before, after)
-    assert eq.close_differences(before, after, eq.SCORE_RTOL, eq.SCORE_ATOL) == []
+    _equivalent(before, after, eq.SCORE_RTOL, eq.SCORE_ATOL)
 
 
 def test_quasi_static_contacts_are_pinned():
@@ -124,7 +133,7 @@ def test_quasi_static_contacts_are_pinned():
     after = po.static_physics(list(before["object_pinch"]))
     assert len(before["validation"]) == 21
     _bit_for_bit(before, after)
-    assert eq.close_differences(before, after, eq.STATIC_RTOL) == []
+    _equivalent(before, after, eq.STATIC_RTOL)
 
 
 # -- the comparisons themselves -------------------------------------------------------------------

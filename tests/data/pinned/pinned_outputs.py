@@ -158,8 +158,7 @@ def static_physics(names) -> dict:
     the hand's creep, lag, fingertip force, closing time) and, per object, the heaviest box a
     15 N pinch holds at the object's friction (the pad-on-material coefficient)."""
     from graspsim.objects import load
-    from graspsim.sim import ShakeConfig
-    from graspsim.sim import rigs
+    from graspsim.sim import ShakeConfig, rigs
     from graspsim.sim.validate import HELD_SLIP, validate
 
     config = ShakeConfig()
