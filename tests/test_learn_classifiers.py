@@ -1,7 +1,11 @@
 """The three classifiers: scikit-learn's estimator checks, and that each is what the thesis says."""
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 import pytest
+from sklearn.base import clone
 from sklearn.decomposition import PCA
 from sklearn.linear_model import LogisticRegression
 from sklearn.preprocessing import StandardScaler
@@ -129,3 +133,29 @@ def test_make_classifier_names():
     assert make_classifier("local_lr", bin_size=20).bin_size == 20
     with pytest.raises(ValueError, match="unknown classifier"):
         make_classifier("local_gp")
+
+
+def test_the_gp_fit_of_a_training_third_that_broke_a_warm_start_is_sane():
+    """The training third of split 14 of the thesis dataset (seed 0, energy threshold 30,
+    ``tests/data/gp_split14_train.csv``): with the Laplace mode warm-started between optimizer
+    steps, one extreme step overflowed and left the fit degenerate (log marginal likelihood
+    -inf, probability 0 for every grasp); each step starting from zero fits it without a
+    floating-point warning."""
+    data = np.loadtxt(Path(__file__).parent / "data" / "gp_split14_train.csv", delimiter=",",
+                      skiprows=1)
+    X, y = data[:, :-1], data[:, -1].astype(int)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        model = GlobalGPClassifier().fit(X, y)
+    gp = model.pipeline_.named_steps["gp"]
+    assert -100 < gp.log_marginal_likelihood_value_ < -40  # -63.96 measured
+    p = model.predict_proba(X)[:, 1]
+    assert p.min() < 0.1 and p.max() > 0.9
+    reduced = model.pipeline_[:-1].transform(X)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        warm = clone(gp).set_params(warm_start=True).fit(reduced, y)
+    # the degenerate fit it replaces (a scikit-learn that mends warm starts fails here: then
+    # GlobalGPClassifier's warm_start comment can be revisited)
+    assert not warm.log_marginal_likelihood_value_ > -1000
+    assert np.ptp(warm.predict_proba(reduced)[:, 1]) < 1e-6

@@ -122,8 +122,13 @@ class GlobalGPClassifier(_PipelinePrediction, ClassifierMixin, BaseEstimator):
                         kernel=kernel,
                         optimizer=self.optimizer,
                         n_restarts_optimizer=self.n_restarts_optimizer,
-                        # Reuse the Laplace mode between optimizer steps: same answer, ~30% faster.
-                        warm_start=True,
+                        # Each optimizer step finds its Laplace mode from zero (scikit-learn's
+                        # default). A warm start (reusing the last step's mode) was 1.3x faster
+                        # but not the same answer: after one extreme trial step the carried mode
+                        # overflowed (log1p(exp) in _gpc.py) and poisoned every later step; on
+                        # the thesis dataset 2 of 100 splits ended degenerate (log marginal
+                        # likelihood -inf and -26,695; one probability for every grasp, 0 or 1).
+                        warm_start=False,
                         random_state=self.random_state,
                     ),
                 ),
