@@ -27,7 +27,11 @@ $(PY):
 # with a matching hash, or pip refuses; graspsim itself is built with the locked setuptools.
 $(STAMP): $(PY) pyproject.toml $(LOCK)
 	$(PY) -m pip install --quiet --require-hashes -r $(LOCK)
-	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	# setuptools' "Editable installation" note warns that a folder named like the package in
+	# the working directory may take precedence on import: that folder is graspsim's own source,
+	# which the editable install points at, so the note is harmless here and silenced by message.
+	PYTHONWARNINGS="ignore:Editable installation." \
+		$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(PY) -m pip check
 	touch $(STAMP)
 

@@ -2,7 +2,10 @@
 
 import csv
 import json
+import os
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -87,9 +90,23 @@ def _image_links(text):
 @pytest.mark.slow
 def test_reproduce_quick_end_to_end(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["reproduce", "--quick", "--quiet", "--workers", "2", "--out", str(out),
-                 "--json"]) == 0
-    printed = json.loads(capsys.readouterr().out)
+    # As a user runs it (its own process, progress on stderr), every warning shown once per
+    # place (PYTHONWARNINGS=default): the console must hold progress lines and no warning.
+    run = subprocess.run([sys.executable, "-m", "graspsim", "reproduce", "--quick",
+                          "--workers", "2", "--out", str(out), "--json"],
+                         capture_output=True, text=True, timeout=900,
+                         env={**os.environ, "PYTHONWARNINGS": "default"})
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "reproduce [7/7] report" in run.stderr
+    lines = run.stderr.splitlines()
+    python_warnings = [line for line in lines if re.search(r"[A-Za-z]*Warning\b|warnings\.warn",
+                                                           line)]
+    assert python_warnings == [], "\n".join(python_warnings)
+    # graspsim's own notices: the 60 quick grasps cannot split two of the thesis' thresholds
+    notices = [line for line in lines if "warning" in line.lower()]
+    assert notices and all(re.search(r"warning: energy threshold \d+ left out", line)
+                           for line in notices), notices
+    printed = json.loads(run.stdout)
     assert [f["key"] for f in printed["findings"]] == [
         "filtering_raises_precision", "predicted_falls", "gp_equals_lr_above_local",
         "lr_faster_than_gp"]
