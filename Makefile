@@ -23,13 +23,13 @@ export MUJOCO_GL ?= egl
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
+# setuptools' "Editable installation" note warns that a folder named like the package in the
+# working directory may take precedence on import: that folder is graspsim's own source, which
+# the editable install points at, so the note is harmless here and is silenced by its message.
 # --require-hashes: every package (and its dependencies) must be in the lock, at its version and
 # with a matching hash, or pip refuses; graspsim itself is built with the locked setuptools.
 $(STAMP): $(PY) pyproject.toml $(LOCK)
 	$(PY) -m pip install --quiet --require-hashes -r $(LOCK)
-	# setuptools' "Editable installation" note warns that a folder named like the package in
-	# the working directory may take precedence on import: that folder is graspsim's own source,
-	# which the editable install points at, so the note is harmless here and silenced by message.
 	PYTHONWARNINGS="ignore:Editable installation." \
 		$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(PY) -m pip check
