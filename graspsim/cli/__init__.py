@@ -34,6 +34,7 @@ COMMAND_MODULES = (
     "graspsim.cli.render",
     "graspsim.cli.reproduce",
     "graspsim.cli.view",
+    "graspsim.cli.physical",
 )
 
 
