@@ -1,0 +1,191 @@
+"""``graspsim physical compare``: replay every trial of a physical-trial table and compare.
+
+Writes into ``DIR``: ``compare.parquet`` (one row per physical trial: its outcomes beside the
+replay's success rate, label, lifted share, the closed grasp's energies and metrics, and why a
+trial could not be replayed), ``compare.json`` (:func:`graspsim.physical.compare.agreement`
+against ``physical_success`` at the top level and against ``grasped`` under ``"grasped"``, the
+seed agreement, the surrogates' AUROCs, the counts of what could not be replayed) and
+``report.md``. Each grasp is replayed twice, with trial seeds ``seed`` and ``seed + 1``: how
+often the two labels agree is the simulation's own noise floor for the agreement figures.
+"""
+
+from __future__ import annotations
+
+import collections
+import concurrent.futures as cf
+import json
+import multiprocessing
+import os
+import shutil
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from graspsim.errors import GraspsimError
+from graspsim.physical import compare as cmp
+
+#: Surrogates whose AUROC against the physical outcome the report gives: column, and whether a
+#: higher value means a better grasp.
+SURROGATES = {"energy_contact": False, "energy_potential_quality": False,
+              "energy_guided_potential_quality": False, "energy_autograsp_quality": False,
+              "epsilon": True, "wrench_volume": True}
+
+
+def _replay_row(row: dict, config_dict: dict, trials: int, seed: int) -> dict:
+    """One row's two replays (worker side)."""
+    from graspsim.assets.objects import load
+    from graspsim.physical.replay import replay
+    from graspsim.sim import ShakeConfig
+
+    config = ShakeConfig.from_dict(config_dict)
+    model = load(row["object"])
+    first = replay(row, config, trials, seed, model=model)
+    second = replay(row, config, trials, seed + 1, model=model, scored=False)
+    first["sim_label_seed2"] = second["sim_label"]
+    return first
+
+
+def _flat(row: dict, result: dict | None, why: str) -> dict:
+    keep = ("trial_id", "source", "setup", "layout", "object", "grasped", "stability",
+            "physical_success")
+    out = {k: row[k] for k in keep}
+    out["layout"] = str(out["layout"])
+    result = result or {}
+    for key in ("sim_success_rate", "sim_label", "sim_grasped_rate", "sim_grasped",
+                "sim_label_seed2", "table_shift"):
+        out[key] = result.get(key)
+    statuses = result.get("sim_statuses") or []
+    out["sim_valid"] = sum(s in ("success", "failure") for s in statuses)
+    out["sim_invalid"] = sum(s == "invalid" for s in statuses)
+    out["sim_unstable"] = sum(s == "unstable" for s in statuses)
+    out["not_replayed"] = why or (None if out["sim_label"] is not None else
+                                  "no valid trial: " + "; ".join(result.get("sim_reasons", [])))
+    score = result.get("score") or {}
+    energies = score.get("energies") or {}
+    for name in SURROGATES:
+        if name.startswith("energy_"):
+            out[name] = energies.get(name[len("energy_"):])
+    out["epsilon"] = score.get("gws_epsilon")
+    out["wrench_volume"] = score.get("gws_volume")
+    return out
+
+
+def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
+                workers: int | None = None, seed: int = 0, config=None,
+                progress=None) -> dict:
+    """Replay every row of the physical-trial table at ``table_path`` into ``out``; returns the
+    summary (what ``compare.json`` holds)."""
+    from graspsim.physical.replay import ReplayError, build_object
+    from graspsim.physical.table import read_trials
+    from graspsim.sim import ShakeConfig
+
+    config = config or ShakeConfig()
+    rows = read_trials(table_path).to_pylist()
+    if not rows:
+        raise GraspsimError(f"{table_path} holds no physical trials")
+    out = Path(out)
+    unbuilt: dict[str, str] = {}
+    for name in sorted({r["object"] for r in rows}):
+        first = next(r for r in rows if r["object"] == name)
+        try:
+            build_object(name, first["mesh"], first["mass"])
+        except ReplayError as exc:
+            unbuilt[name] = str(exc)
+    results: dict[str, dict] = {}
+    failed: dict[str, str] = {}
+    todo = [r for r in rows if r["object"] not in unbuilt]
+    workers = workers or os.cpu_count() or 1
+    with cf.ProcessPoolExecutor(max_workers=workers,
+                                mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed): r["trial_id"]
+                   for r in todo}
+        for k, future in enumerate(cf.as_completed(futures), 1):
+            trial_id = futures[future]
+            try:
+                results[trial_id] = future.result()
+            except GraspsimError as exc:
+                failed[trial_id] = f"cannot be replayed: {exc}"
+            if progress:
+                progress(k, len(futures))
+    flat = [_flat(r, results.get(r["trial_id"]),
+                  unbuilt.get(r["object"], "") and "object does not build"
+                  or failed.get(r["trial_id"], "")) for r in rows]
+    summary = summarize(flat, trials, seed, unbuilt)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".compare.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    pq.write_table(pa.Table.from_pylist(flat), tmp / "compare.parquet")
+    (tmp / "compare.json").write_text(json.dumps(cmp.json_clean(summary), indent=1) + "\n")
+    (tmp / "report.md").write_text(report_markdown(summary))
+    for name in ("compare.parquet", "compare.json", "report.md"):
+        os.replace(tmp / name, out / name)
+    tmp.rmdir()
+    return summary
+
+
+def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str]) -> dict:
+    """compare.json's content from the flat rows."""
+    summary = cmp.agreement(flat, "physical_success")
+    summary["grasped"] = cmp.agreement(
+        [{**r, "sim_label": r["sim_grasped"], "sim_success_rate": r["sim_grasped_rate"]}
+         for r in flat], "grasped")
+    summary["seed_agreement"] = cmp.seed_agreement(
+        flat, [{"trial_id": r["trial_id"], "sim_label": r["sim_label_seed2"]} for r in flat])
+    done = [r for r in flat if r["sim_label"] is not None]
+    summary["surrogate_auroc"] = {
+        name: cmp.auroc([(1 if up else -1) * r[name] for r in done if r[name] is not None],
+                        [r["physical_success"] for r in done if r[name] is not None])
+        for name, up in SURROGATES.items()}
+    summary["not_replayed"] = dict(collections.Counter(
+        r["not_replayed"].split(":")[0] for r in flat if r["not_replayed"]))
+    summary["objects_not_built"] = unbuilt
+    summary["settings"] = {"trials": trials, "seeds": [seed, seed + 1]}
+    return summary
+
+
+def _round(value) -> str:
+    return "n/a" if value is None else f"{value:.3f}"
+
+
+def _pct(value) -> str:
+    return "n/a" if value is None else f"{100 * value:.1f}%"
+
+
+def report_markdown(summary: dict) -> str:
+    """report.md: the headline figures, per object and per setup, and what was not replayed."""
+    lines = ["# Simulated labels against physical outcomes", ""]
+    for title, part in (("physical_success", summary), ("grasped", summary["grasped"])):
+        c = part["confusion"]
+        lines += [f"## Against `{title}`", "",
+                  f"{part['n_replayed']} of {part['n_grasps']} grasps replayed; accuracy "
+                  f"{_pct(part['accuracy'])} (majority baseline {_pct(part['majority_baseline'])}"
+                  f"), balanced accuracy {_pct(part['balanced_accuracy'])}, precision "
+                  f"{_pct(part['precision'])}, recall {_pct(part['recall'])}, AUROC of the "
+                  f"simulated rate {_round(part['auroc'])}"
+                  f"; confusion tp {c['tp']} fp {c['fp']} fn {c['fn']} tn {c['tn']}.", "",
+                  "| object | grasps | replayed | accuracy | physical rate | simulated rate |",
+                  "|:---|---:|---:|---:|---:|---:|"]
+        lines += [f"| {r['object']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])}"
+                  f" | {_pct(r['physical_rate'])} | {_pct(r['simulated_rate'])} |"
+                  for r in part["per_object"]]
+        lines += ["", "| setup | grasps | replayed | accuracy | physical rate | simulated rate |",
+                  "|:---|---:|---:|---:|---:|---:|"]
+        lines += [f"| {r['setup']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])}"
+                  f" | {_pct(r['physical_rate'])} | {_pct(r['simulated_rate'])} |"
+                  for r in part["per_setup"]]
+        lines += ["", "Reliability (simulated rate bin: grasps, physical frequency): "
+                  + "; ".join(f"{b['low']:.1f}-{b['high']:.1f}: {b['n']}, "
+                              f"{_pct(b['physical_frequency'])}" for b in part["reliability"]),
+                  ""]
+    seeds = summary["seed_agreement"]
+    lines += ["## Noise and coverage", "",
+              f"Two replays with other trial seeds give the same label for {seeds['same_label']} "
+              f"of {seeds['n']} grasps ({_pct(seeds['agreement'])}).", "",
+              "Surrogate AUROC against `physical_success`: " + ", ".join(
+                  f"`{k}` {'n/a' if v is None else round(v, 3)}"
+                  for k, v in summary["surrogate_auroc"].items()) + ".", "",
+              "Not replayed, by reason: " + (", ".join(
+                  f"{k}: {v}" for k, v in summary["not_replayed"].items()) or "none") + ".", ""]
+    return "\n".join(lines)

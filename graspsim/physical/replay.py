@@ -1,0 +1,164 @@
+"""Replaying a physical grasp trial in MuJoCo: its object alone on the table at its recorded pose,
+the gripper at its recorded pose, N perturbed trials.
+
+The recorded hand pose places the Panda Hand's tcp (``panda_tcp`` of GRASPA's
+``panda_gripper_8_contacts.xml``: 105 mm along the hand's z from its root, 46.6 mm beyond the
+finger roots at 58.4 mm; x along the pads' width, y the closing axis, z the approach). graspsim's
+``parallel_jaw`` places its palm frame at the palm face between the finger roots with the same
+axes (``models/parallel_jaw/README.md``), so the palm pose is the tcp pose moved back
+:data:`TCP_DEPTH` along its own z.
+
+The object is built from its mesh by the user-mesh path (CoACD, cached under
+``$GRASPSIM_OBJECTS_DIR``) and placed at its recorded pose, then moved along the world z so that
+its lowest vertex touches the table (the recorded poses are printed to a tenth of a millimetre
+and 1e-4 in rotation: an object may float or sink by a millimetre or two); the shift is reported.
+Everything else is graspsim's trial (:class:`graspsim.sim.TrialRunner`): the approach from
+``backoff`` behind the pose, close, lift, and the protocol's shake; a start pose in collision
+makes a trial invalid with the reason, never a failure.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from graspsim.errors import GraspsimError
+from graspsim.rotations import mat_to_quat, quat_to_mat
+
+#: The Panda Hand's tcp beyond graspsim's palm face along the approach axis, m (105 - 58.4 mm).
+TCP_DEPTH = 0.105 - 0.0584
+#: The hand that replays a Panda's grasps.
+PANDA_HAND = "parallel_jaw"
+
+
+class ReplayError(GraspsimError):
+    """A physical trial that cannot be replayed (its object does not build, a bad pose)."""
+
+
+def pose_matrix(pos, quat) -> np.ndarray:
+    """(4, 4) from a position (3,) and a quaternion w x y z (4,)."""
+    out = np.eye(4)
+    out[:3, :3] = quat_to_mat(np.asarray(quat, dtype=float))
+    out[:3, 3] = np.asarray(pos, dtype=float)
+    return out
+
+
+def palm_from_tcp(tcp_world: np.ndarray) -> np.ndarray:
+    """The parallel-jaw palm pose (4, 4) of a Panda tcp pose (4, 4), both in the world."""
+    back = np.eye(4)
+    back[2, 3] = -TCP_DEPTH
+    return np.asarray(tcp_world, dtype=float) @ back
+
+
+def build_object(name: str, mesh: str | Path, mass: float):
+    """The user object of a trial's mesh (built once, then the cache): an ObjectModel."""
+    from graspsim.assets.objects import build_user_mesh
+
+    try:
+        model, _ = build_user_mesh(mesh, mass=mass, name=name, grids=False)
+    except GraspsimError as exc:
+        raise ReplayError(f"object {name!r} ({mesh}) does not build: {exc}") from exc
+    return model
+
+
+def table_shift(model, object_world: np.ndarray) -> float:
+    """The world-z move (m) that puts the object's lowest vertex on the table top (z = 0)."""
+    import trimesh
+
+    mesh = trimesh.load_mesh(Path(model.folder) / f"{model.name}.obj", process=False)
+    points = mesh.vertices @ object_world[:3, :3].T + object_world[:3, 3]
+    return float(-points[:, 2].min())
+
+
+@dataclasses.dataclass(frozen=True)
+class PlacedObject:
+    """An object model placed at a recorded pose: ``model`` (its resting pose replaced by the
+    placement), ``world`` (4, 4) the pose used, ``shift`` the z move applied (m)."""
+
+    model: object
+    world: np.ndarray
+    shift: float
+
+
+def place(model, object_pos, object_quat) -> PlacedObject:
+    """The object resting on the table at its recorded pose (moved along z to touch it)."""
+    world = pose_matrix(object_pos, object_quat)
+    shift = table_shift(model, world)
+    world[2, 3] += shift
+    placed = dataclasses.replace(model, resting_pos=world[:3, 3].copy(),
+                                 resting_quat=mat_to_quat(world[:3, :3]), riser=None)
+    return PlacedObject(placed, world, shift)
+
+
+def replay_scene(placed: PlacedObject, settings=None):
+    """A compiled shake scene of the placed object and the parallel-jaw gripper."""
+    from graspsim.assets.hands import get_hand
+    from graspsim.sim.scene import SceneSettings, ShakeScene, compile_scene, compose
+
+    settings = settings or SceneSettings()
+    hand = get_hand(PANDA_HAND)
+    return ShakeScene(compile_scene(compose(placed.model, settings, hand)), placed.model,
+                      settings, hand)
+
+
+def replay_grasp(placed: PlacedObject, hand_pos, hand_quat, name: str = "",
+                 hand_frame: str = "tcp"):
+    """The recorded tcp (or hand root) pose as a parallel-jaw :class:`graspsim.sim.Grasp` in the
+    object's frame, fully open (the Panda opens to 80 mm before it closes)."""
+    from graspsim.sim.grasp import Grasp
+
+    tcp = pose_matrix(hand_pos, hand_quat)
+    if hand_frame == "root":  # the hand root's pose: its tcp is 105 mm along its z
+        tcp = tcp @ pose_matrix((0.0, 0.0, TCP_DEPTH + 0.0584), (1.0, 0.0, 0.0, 0.0))
+    elif hand_frame != "tcp":
+        raise ReplayError(f"hand_frame {hand_frame!r}: a Panda pose places its tcp or root")
+    tcp[2, 3] += placed.shift  # the hand moves with the object it was planned on
+    palm = np.linalg.inv(placed.world) @ palm_from_tcp(tcp)
+    return Grasp(object=placed.model.name, position=palm[:3, 3],
+                 quaternion=mat_to_quat(palm[:3, :3]), spread=0.0, preshape=(0.0, 0.0),
+                 name=name, hand=PANDA_HAND)
+
+
+#: Failure modes of a trial in which the object never left the table with the hand (the
+#: physical ``grasped`` = 0: GRASPA's "the object was lifted").
+NOT_LIFTED = ("never_lifted", "dropped_lift")
+
+
+def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool = True) -> dict:
+    """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig).
+
+    Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
+    "sim_grasped", "sim_statuses", "sim_reasons", "table_shift", "score"}``: the success rate
+    and label of the whole protocol, the share of valid trials whose object was lifted with the
+    hand (it failed, if at all, after the lift) and its label at the same threshold, the
+    trials' statuses, the invalid trials' reasons, the z move of the object, and with
+    ``scored`` the nominal closed grasp's energies and metrics (None when the hand does not
+    close on it). A row whose object does not build raises ReplayError."""
+    from graspsim.schema import held
+    from graspsim.scoring import score as score_grasp
+    from graspsim.sim.rollout import TrialRunner
+
+    model = model or build_object(row["object"], row["mesh"], row["mass"])
+    placed = place(model, row["object_pos"], row["object_quat"])
+    scene = replay_scene(placed, config.scene)
+    grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"], name=row["trial_id"],
+                         hand_frame=row.get("hand_frame", "tcp"))
+    result = TrialRunner(scene, config).shake(grasp, trials, seed, with_closed=scored)
+    valid = [o for o in result.trials if o.valid]
+    lifted = [o.status == "success" or o.failure_mode not in NOT_LIFTED for o in valid]
+    grasped_rate = sum(lifted) / len(lifted) if lifted else None
+    score = None
+    if scored and result.closed is not None:
+        try:
+            score = score_grasp(result.closed).to_dict()
+        except GraspsimError:
+            score = None
+    return {"trial_id": row["trial_id"], "sim_success_rate": result.success_rate,
+            "sim_label": result.label, "sim_grasped_rate": grasped_rate,
+            "sim_grasped": None if grasped_rate is None else
+            bool(held(grasped_rate, config.success_threshold)),
+            "sim_statuses": [o.status for o in result.trials],
+            "sim_reasons": sorted({o.reason for o in result.trials if o.status == "invalid"}),
+            "table_shift": placed.shift, "score": score}

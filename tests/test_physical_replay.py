@@ -1,0 +1,96 @@
+"""Replaying physical trials: the Panda tcp convention, a box on the table, and the comparison.
+
+Real MuJoCo and CoACD on a user box (5 x 7 x 9 cm, 0.1 kg) standing on the table; the gripper
+comes straight down (its +z the world's -z, closing along the world's x).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import trimesh
+
+from graspsim.cli import main
+from graspsim.physical import write_trials
+from graspsim.physical.compare import agreement, auroc, reliability, seed_agreement
+from graspsim.physical.replay import TCP_DEPTH, palm_from_tcp, pose_matrix
+
+# w x y z: 180 deg about (1, 1, 0): hand z = -world z, hand y (closing) = world x, across the
+# box's 5 cm (80 mm open: 15 mm to spare each side; across its 7 cm, 5 mm, a pad's tip lands on
+# the top in trials whose 3 mm pose noise goes the wrong way, and the box is never lifted)
+DOWN = (0.0, float(np.sqrt(0.5)), float(np.sqrt(0.5)), 0.0)
+
+
+def _row(trial_id, hand_pos, success, mesh, **extra):
+    return {"trial_id": trial_id, "source": "csv", "setup": "test", "layout": "one",
+            "object": "box_panda", "mesh": str(mesh), "mass": 0.1,
+            "object_pos": [0.0, 0.0, 0.045], "object_quat": [1.0, 0.0, 0.0, 0.0],
+            "hand": "parallel_jaw", "hand_frame": "tcp", "hand_pos": list(hand_pos),
+            "hand_quat": list(DOWN), "trials": 1, "grasped": success, "stability": float(success),
+            "stability_waypoints": 4, "physical_success": success, **extra}
+
+
+def test_the_palm_sits_behind_the_tcp_along_the_approach():
+    tcp = pose_matrix([0.1, 0.2, 0.3], DOWN)
+    palm = palm_from_tcp(tcp)
+    assert np.allclose(palm[:3, :3], tcp[:3, :3])
+    assert np.allclose(tcp[:3, 1], [1.0, 0.0, 0.0]) and np.allclose(tcp[:3, 2], [0, 0, -1.0])
+    assert np.allclose(palm[:3, 3], [0.1, 0.2, 0.3 + TCP_DEPTH])  # hand z points down
+    assert TCP_DEPTH == pytest.approx(0.0466)
+
+
+def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_path,
+                                                                              user_objects):
+    mesh = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.07, 0.09)).export(mesh)
+    rows = [_row("pinch", [0.0, 0.0, 0.07], True, mesh),      # pads 2 cm down the top
+            _row("miss", [0.0, 0.2, 0.07], False, mesh),      # 20 cm beside the box
+            _row("inside", [0.0, 0.0, -0.03], True, mesh)]    # the housing in the box
+    table = tmp_path / "trials.parquet"
+    write_trials(rows, table)
+    out = tmp_path / "compare"
+    assert main(["physical", "compare", str(table), "--out", str(out), "--trials", "2",
+                 "--workers", "1", "--json"]) == 0
+    compared = {r["trial_id"]: r for r in pq.read_table(out / "compare.parquet").to_pylist()}
+    assert compared["pinch"]["sim_label"] is True and compared["pinch"]["sim_success_rate"] == 1
+    assert compared["pinch"]["sim_grasped"] is True
+    assert compared["pinch"]["energy_contact"] is not None
+    assert compared["miss"]["sim_label"] is False and compared["miss"]["sim_grasped"] is False
+    assert compared["inside"]["sim_label"] is None and compared["inside"]["sim_invalid"] == 2
+    assert compared["inside"]["not_replayed"].startswith("no valid trial: the start pose is "
+                                                         "in collision")
+    assert abs(compared["pinch"]["table_shift"]) < 1e-6  # the box stands on the table
+    summary = json.loads((out / "compare.json").read_text())
+    assert summary["n_grasps"] == 3 and summary["n_replayed"] == 2
+    assert summary["accuracy"] == 1.0 and summary["confusion"] == {"tp": 1, "fp": 0, "fn": 0,
+                                                                   "tn": 1}
+    assert summary["grasped"]["accuracy"] == 1.0
+    assert summary["not_replayed"] == {"no valid trial": 1}
+    assert summary["seed_agreement"]["n"] == 2
+    assert "## Against `physical_success`" in (out / "report.md").read_text()
+
+
+def test_the_agreement_figures_by_hand():
+    rows = [{"object": o, "setup": "s", "sim_label": lab, "sim_success_rate": rate, "ok": ok}
+            for o, lab, rate, ok in [("a", True, 1.0, True), ("a", True, 0.9, False),
+                                     ("b", False, 0.1, False), ("b", False, 0.5, True),
+                                     ("b", None, None, True)]]
+    got = agreement(rows, "ok")
+    assert got["n_grasps"] == 5 and got["n_replayed"] == 4
+    assert got["confusion"] == {"tp": 1, "fp": 1, "fn": 1, "tn": 1}
+    assert got["accuracy"] == 0.5 and got["balanced_accuracy"] == 0.5
+    assert got["precision"] == 0.5 and got["recall"] == 0.5 and got["majority_baseline"] == 0.5
+    assert got["auroc"] == 0.75  # positives 1.0, 0.5 against negatives 0.9, 0.1: 3 of 4 pairs
+    assert [r["object"] for r in got["per_object"]] == ["a", "b"]
+    assert got["per_object"][1]["n_grasps"] == 3 and got["per_object"][1]["n_replayed"] == 2
+    assert auroc([0.2, 0.2], [True, False]) == 0.5 and auroc([1.0], [True]) is None
+    bins = reliability([0.0, 0.1, 1.0, 1.0], [False, True, True, True])
+    assert bins[0]["n"] == 2 and bins[0]["physical_frequency"] == 0.5 and bins[-1]["n"] == 2
+    same = seed_agreement([{"trial_id": "x", "sim_label": True},
+                           {"trial_id": "y", "sim_label": False}],
+                          [{"trial_id": "x", "sim_label": True},
+                           {"trial_id": "y", "sim_label": True}])
+    assert same == {"n": 2, "same_label": 1, "agreement": 0.5}
