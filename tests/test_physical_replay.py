@@ -85,6 +85,9 @@ def test_the_agreement_figures_by_hand():
     assert got["precision"] == 0.5 and got["recall"] == 0.5 and got["majority_baseline"] == 0.5
     assert got["auroc"] == 0.75  # positives 1.0, 0.5 against negatives 0.9, 0.1: 3 of 4 pairs
     assert [r["object"] for r in got["per_object"]] == ["a", "b"]
+    planner = got["per_planner"]  # one planner: its record holds the overall figures
+    assert [r["planner"] for r in planner] == ["s"] and planner[0]["n_grasps"] == 5
+    assert planner[0]["confusion"] == got["confusion"] and planner[0]["auroc"] == got["auroc"]
     assert got["per_object"][1]["n_grasps"] == 3 and got["per_object"][1]["n_replayed"] == 2
     assert auroc([0.2, 0.2], [True, False]) == 0.5 and auroc([1.0], [True]) is None
     bins = reliability([0.0, 0.1, 1.0, 1.0], [False, True, True, True])

@@ -12,7 +12,8 @@ replayed (a grasp with no valid trial has no label and is counted apart):
   physical outcome (ties count half; None with one class);
 - ``reliability``: bins of the simulated success rate (edges 0, 0.2, ..., 1) with the physical
   frequency and count in each;
-- ``per_object`` and ``per_setup``: lists of records with the same keys (no nesting).
+- ``per_object`` and ``per_planner``: lists of records with the same keys (no nesting), by the
+  table's ``object`` and ``setup`` (GRASPA's grasp planner).
 
 No MuJoCo here: the inputs are plain columns.
 """
@@ -77,7 +78,7 @@ def reliability(rate, truth) -> list[dict]:
 
 def agreement(rows: list[dict], truth_column: str) -> dict:
     """The figures of the module docstring for ``rows`` (each with ``sim_label``,
-    ``sim_success_rate``, ``truth_column``, ``object`` and ``setup``)."""
+    ``sim_success_rate``, ``truth_column``, ``object`` and ``setup``, the planner)."""
     done = [r for r in rows if r.get("sim_label") is not None]
 
     def figures(subset: list[dict]) -> dict:
@@ -87,9 +88,10 @@ def agreement(rows: list[dict], truth_column: str) -> dict:
     out = {"truth": truth_column, "n_grasps": len(rows), **figures(done),
            "reliability": reliability([r["sim_success_rate"] for r in done],
                                       [bool(r[truth_column]) for r in done])}
-    for key, field in (("per_object", "object"), ("per_setup", "setup")):
+    for key, field, name in (("per_object", "object", "object"),
+                             ("per_planner", "setup", "planner")):
         groups = sorted({r[field] for r in rows})
-        out[key] = [{field: g, "n_grasps": sum(r[field] == g for r in rows),
+        out[key] = [{name: g, "n_grasps": sum(r[field] == g for r in rows),
                      **figures([r for r in done if r[field] == g])} for g in groups]
     return out
 

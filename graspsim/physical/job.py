@@ -170,11 +170,11 @@ def report_markdown(summary: dict) -> str:
         lines += [f"| {r['object']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])}"
                   f" | {_pct(r['physical_rate'])} | {_pct(r['simulated_rate'])} |"
                   for r in part["per_object"]]
-        lines += ["", "| setup | grasps | replayed | accuracy | physical rate | simulated rate |",
+        lines += ["", "| planner | grasps | replayed | accuracy | physical rate | simulated rate |",
                   "|:---|---:|---:|---:|---:|---:|"]
-        lines += [f"| {r['setup']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])}"
+        lines += [f"| {r['planner']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])}"
                   f" | {_pct(r['physical_rate'])} | {_pct(r['simulated_rate'])} |"
-                  for r in part["per_setup"]]
+                  for r in part["per_planner"]]
         lines += ["", "Reliability (simulated rate bin: grasps, physical frequency): "
                   + "; ".join(f"{b['low']:.1f}-{b['high']:.1f}: {b['n']}, "
                               f"{_pct(b['physical_frequency'])}" for b in part["reliability"]),
