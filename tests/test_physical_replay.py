@@ -58,6 +58,7 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert compared["pinch"]["sim_label"] is True and compared["pinch"]["sim_success_rate"] == 1
     assert compared["pinch"]["sim_grasped"] is True
     assert compared["pinch"]["energy_contact"] is not None
+    assert compared["pinch"]["wrench_volume"] is not None and "equilateralness" in compared["pinch"]
     assert compared["miss"]["sim_label"] is False and compared["miss"]["sim_grasped"] is False
     assert compared["inside"]["sim_label"] is None and compared["inside"]["sim_invalid"] == 2
     assert compared["inside"]["not_replayed"].startswith("no valid trial: the start pose is "

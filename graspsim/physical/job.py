@@ -67,7 +67,11 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
         if name.startswith("energy_"):
             out[name] = energies.get(name[len("energy_"):])
     out["epsilon"] = score.get("gws_epsilon")
-    out["wrench_volume"] = score.get("gws_volume")
+    out["wrench_volume"] = score.get("volume")
+    from graspsim.schema import METRIC_NAMES
+
+    for name in METRIC_NAMES:  # the thesis' eleven metrics (None where the hand has none)
+        out.setdefault(name, (score.get("metrics") or {}).get(name))
     return out
 
 
