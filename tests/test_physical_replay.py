@@ -98,3 +98,48 @@ def test_the_agreement_figures_by_hand():
                           [{"trial_id": "x", "sim_label": True},
                            {"trial_id": "y", "sim_label": True}])
     assert same == {"n": 2, "same_label": 1, "agreement": 0.5}
+
+
+def test_trust_one_level_up_on_replayed_grasps():
+    """The thesis' question with the simulation as the surrogate: 90 replayed grasps whose
+    simulated rate follows a latent quality that also decides the physical outcome."""
+    from graspsim.physical.job import trust_markdown, trust_section
+
+    rng = np.random.default_rng(4)
+    quality = rng.uniform(0, 1, 90)
+    flat = [{"trial_id": f"t{i}", "sim_label": bool(q > 0.5), "sim_success_rate": float(q),
+             "physical_success": bool(q + rng.normal(0, 0.15) > 0.45),
+             "energy_contact": float(40 - 30 * q + rng.normal(0, 3)),
+             "epsilon": float(q * 0.1 + rng.normal(0, 0.01)), "equilateralness": None}
+            for i, q in enumerate(quality)] + [{"trial_id": "x", "sim_label": None}]
+    trust = trust_section(flat, n_splits=3)
+    assert trust["n_rows"] == 90 and trust["features"] == ["energy_contact", "epsilon"]
+    methods = {(r["method"], r["target"]) for r in trust["records"]}
+    assert methods == {(m, t) for m in ("none", "thesis", "thesis_abstain", "guaranteed", "ltt")
+                       for t in (0.8, 0.9)}
+    assert all(0.0 <= r["coverage"] <= 1.0 for r in trust["records"])
+    assert "## Trust one level up" in "\n".join(trust_markdown(trust))
+    few = trust_section(flat[:10], n_splits=3)
+    assert "10 replayed grasps" in few["skipped"] and "records" not in few
+
+
+def test_graspsim_trust_reads_a_comparison_leaving_out_unreplayed_grasps(tmp_path, capsys):
+    import pyarrow as pa
+
+    rng = np.random.default_rng(5)
+    q = rng.uniform(0, 1, 80)
+    rows = {"sim_success_rate": [*q.tolist(), None],
+            "physical_success": [*(q + rng.normal(0, 0.2, 80) > 0.5).tolist(), True],
+            "energy_contact": [*(40 - 30 * q).tolist(), None],
+            "epsilon": [*(0.1 * q + rng.normal(0, 0.01, 80)).tolist(), None]}
+    path = tmp_path / "compare.parquet"
+    pq.write_table(pa.table(rows), path)
+    argv = ["trust", str(path), "--truth", "physical_success", "--surrogate",
+            "sim_success_rate", "--threshold", "0.8", "--higher-is-success", "--features",
+            "energy_contact,epsilon", "--splits", "2", "--json"]
+    assert main(argv) == 2  # a grasp that was not replayed has no values: refused ...
+    assert "missing values" in capsys.readouterr().err
+    assert main([*argv, "--drop-nonfinite"]) == 0  # ... unless left out
+    records = json.loads(capsys.readouterr().out)["results"]
+    assert {r["surrogate"] for r in records} == {"sim_success_rate"}
+    assert all(r["n_splits"] + r["skipped_splits"] == 2 for r in records)

@@ -55,6 +55,9 @@ def register(subparsers) -> None:
     parser.add_argument("--splits", type=int, default=100, help="random splits (default 100)")
     parser.add_argument("--bin-size", type=int, default=30, help="kd-tree leaf size (default 30)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--drop-nonfinite", action="store_true",
+                        help="leave out rows with a missing or non-finite value (a physical "
+                        "comparison's grasps that could not be replayed) instead of refusing")
     add_out(parser, "folder for trust.json and trust.md")
     add_json(parser, 'print {"results": [...]} only')
 
@@ -71,7 +74,8 @@ def cmd_trust(args: argparse.Namespace) -> int:
     defined = {column: surrogate(column, args.threshold, args.higher_is_success)
                for column in args.surrogate}
     tables = {column: read_grasps(args.dataset, features=default_features(args.features, column),
-                                  surrogate=column, truth=args.truth)
+                                  surrogate=column, truth=args.truth,
+                                  drop_nonfinite=args.drop_nonfinite)
               for column in args.surrogate}  # every column checked before any work
     records = []
     for column, grasps in tables.items():

@@ -146,7 +146,66 @@ def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str])
         r["not_replayed"].split(":")[0] for r in flat if r["not_replayed"]))
     summary["objects_not_built"] = unbuilt
     summary["settings"] = {"trials": trials, "seeds": [seed, seed + 1]}
+    summary["trust"] = trust_section(flat)
     return summary
+
+
+#: The trust section's settings: the thesis' question one level up (the simulated success rate
+#: as the surrogate of the physical outcome), on the replayed grasps.
+TRUST_TARGETS = (0.8, 0.9)
+TRUST_SPLITS = 100
+TRUST_BIN_SIZE = 10
+TRUST_MIN_ROWS = 60
+
+
+def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
+    """Where a simulated label can stand in for a physical test (:func:`graspsim.learn.trust.
+    trust_records` with ``sim_success_rate`` >= 0.8 as the surrogate label, ``physical_success``
+    as the truth, the features every replayed grasp has: energies, epsilon, wrench volume and
+    the metrics that apply to the hand); ``{"records": [...]}`` or ``{"skipped": why}``.
+    The same as ``graspsim trust DIR/compare.parquet --truth physical_success --surrogate
+    sim_success_rate --threshold 0.8 --higher-is-success --drop-nonfinite --features ...``."""
+    import math
+
+    from graspsim.learn.dataset import grasps_from_columns
+    from graspsim.learn.trust import trust_records
+    from graspsim.schema import METRIC_NAMES
+
+    done = [r for r in flat if r["sim_label"] is not None]
+    truths = {bool(r["physical_success"]) for r in done}
+    if len(done) < TRUST_MIN_ROWS or len(truths) < 2:
+        return {"skipped": f"{len(done)} replayed grasps with {len(truths)} physical outcome(s):"
+                f" the splits need at least {TRUST_MIN_ROWS} and both outcomes"}
+    candidates = [*(n for n in SURROGATES if n.startswith("energy_")), *METRIC_NAMES]
+    features = [c for c in dict.fromkeys(candidates)
+                if all(r.get(c) is not None and math.isfinite(r[c]) for r in done)]
+    table = pa.Table.from_pylist([{**{c: r[c] for c in features},
+                                   "sim_success_rate": r["sim_success_rate"],
+                                   "physical_success": float(r["physical_success"])}
+                                  for r in done])
+    grasps = grasps_from_columns(table, features=features, surrogate="sim_success_rate",
+                                 truth="physical_success", source="compare.parquet")
+    records = trust_records(grasps, surrogate="sim_success_rate", threshold=0.8,
+                            higher_is_success=True, targets=TRUST_TARGETS,
+                            n_splits=n_splits, bin_size=TRUST_BIN_SIZE)
+    return {"features": features, "n_rows": len(done), "n_splits": n_splits,
+            "records": records}
+
+
+def trust_markdown(trust: dict) -> list[str]:
+    """The report's trust lines: per method and classifier, coverage and precision."""
+    if "records" not in trust:
+        return [f"Trust one level up: not run ({trust.get('skipped', 'no data')}).", ""]
+    lines = ["## Trust one level up: where a simulated label stands in for a physical test", "",
+             f"Surrogate `sim_success_rate` >= 0.8, truth `physical_success`, {trust['n_rows']} "
+             f"replayed grasps, {trust['n_splits']} splits, leaves of {TRUST_BIN_SIZE}; guaranteed "
+             "methods: precision >= target with probability >= 0.9.", "",
+             "| target | method | classifier | coverage | precision | ideal coverage |",
+             "|---:|:---|:---|---:|---:|---:|"]
+    lines += [f"| {r['target']} | {r['method']} | {r['classifier']} | {_round(r['coverage'])} | "
+              f"{_round(r['precision'])} | {_round(r.get('ideal_coverage'))} |"
+              for r in trust["records"]]
+    return [*lines, ""]
 
 
 def _round(value) -> str:
@@ -190,6 +249,7 @@ def report_markdown(summary: dict) -> str:
               "Surrogate AUROC against `physical_success`: " + ", ".join(
                   f"`{k}` {'n/a' if v is None else round(v, 3)}"
                   for k, v in summary["surrogate_auroc"].items()) + ".", "",
+              *trust_markdown(summary.get("trust") or {}),
               "Not replayed, by reason: " + (", ".join(
                   f"{k}: {v}" for k, v in summary["not_replayed"].items()) or "none") + ".", ""]
     return "\n".join(lines)
