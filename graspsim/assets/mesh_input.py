@@ -75,10 +75,14 @@ def _part_volume(part: trimesh.Trimesh) -> float:
     if not part.is_watertight:
         closed = part.copy()
         trimesh.repair.fill_holes(closed)
-    if closed.is_watertight:
-        return abs(float(closed.volume))
+    # trimesh derives the centre of mass with the volume and divides by it: a flat scrap's zero
+    # volume is a valid answer here (the part is dropped or refused), not a numerical fault
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if closed.is_watertight:
+            return abs(float(closed.volume))
     try:
-        return float(part.convex_hull.volume)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return float(part.convex_hull.volume)
     except Exception:  # a flat or degenerate fragment (qhull refuses it)
         return 0.0
 
