@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from graspsim.physical.osu import OSU_CSV, comparison_markdown
+from graspsim.physical.osu import comparison as osu_comparison
 from graspsim.schema import held
 
 #: Physical anchors: the thesis lab's physical replication (OSUrobotics/
@@ -180,6 +182,8 @@ def write_fidelity(folder: Path, table, shake_config, seed: int = 0,
     from graspsim.sim.validate import validate
 
     summary = summarize(table, threshold)
+    if OSU_CSV.is_file() and "contact_links" in table.column_names:
+        summary["osu"] = osu_comparison(table)  # the Barrett against its lab, by rates
     report = validate(shake_config)
     figures = {"base_rates": base_rate_figure(summary, folder / "fidelity_base_rates")}
     rows = gallery.pick_gallery(table.column("object").to_pylist(), gallery_size, seed)
@@ -247,6 +251,8 @@ def fidelity_markdown(fidelity: dict, figure) -> str:
             low, high = b["base_rate_95"]
             lines.append(f"| {kind} | {b['band']} | {b['n']} | {_pct(b['base_rate'])} | "
                          f"{_pct(low)}-{_pct(high)} | {b['mean']:.2f} |")
+    if s.get("osu"):
+        lines += ["", *comparison_markdown(s["osu"])]
     total = sum(s["failure_modes"].values())
     lines += ["", "### How trials failed", "",
               f"{total} failed trials: " + ", ".join(
