@@ -72,6 +72,10 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert summary["not_replayed"] == {"no valid trial": 1}
     assert summary["seed_agreement"]["n"] == 2
     assert "## Against `physical_success`" in (out / "report.md").read_text()
+    assert compared["pinch"]["between"] and not compared["miss"]["between"]
+    assert not compared["pinch"]["pad_in_board"] and compared["inside"]["pad_in_board"]
+    cases = {(c["case"], c["value"]): c["n_grasps"] for c in summary["pose_cases"]}
+    assert cases[("between", True)] == 1 and cases[("between", False)] == 2  # inside: pads low
 
 
 def test_the_agreement_figures_by_hand():

@@ -328,3 +328,12 @@ def convention_report(rows, conventions=tuple(CONVENTIONS)) -> dict:
         "rule": f"largest clear_grasped among the conventions with hand_in_board <= "
                 f"{MAX_HAND_IN_BOARD}",
     }
+
+
+def pose_cases(rows) -> dict[str, dict]:
+    """Per trial id, :func:`hand_checks` under the convention its ``hand_frame`` names (the
+    recorded poses as the replay reads them): which trials put a pad in the board or in the
+    object, or have no object between the fingers."""
+    cache: dict = {}
+    return {r["trial_id"]: hand_checks(r, r.get("hand_frame") or "tcp", _mesh(r["mesh"], cache))
+            for r in _rows(rows)}

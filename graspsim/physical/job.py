@@ -32,6 +32,13 @@ SURROGATES = {"energy_contact": False, "energy_potential_quality": False,
               "epsilon": True, "wrench_volume": True}
 
 
+#: The recorded poses' cases the comparison counts (graspsim.physical.frames.hand_checks): a
+#: pad corner below the board, a pad inside the object, the object between the open fingers.
+#: The replay treats them all alike: the hand comes in from its backoff and the table and the
+#: object stop the fingers where they stopped the real ones.
+POSE_CASES = ("pad_in_board", "pad_in_object", "between")
+
+
 def _replay_row(row: dict, config_dict: dict, trials: int, seed: int) -> dict:
     """One row's two replays (worker side)."""
     from graspsim.assets.objects import load
@@ -112,9 +119,13 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                 failed[trial_id] = f"cannot be replayed: {exc}"
             if progress:
                 progress(k, len(futures))
-    flat = [_flat(r, results.get(r["trial_id"]),
-                  unbuilt.get(r["object"], "") and "object does not build"
-                  or failed.get(r["trial_id"], "")) for r in rows]
+    from graspsim.physical.frames import pose_cases
+
+    cases = pose_cases(rows)
+    flat = [{**_flat(r, results.get(r["trial_id"]),
+                     unbuilt.get(r["object"], "") and "object does not build"
+                     or failed.get(r["trial_id"], "")),
+             **{k: cases[r["trial_id"]][k] for k in POSE_CASES}} for r in rows]
     summary = summarize(flat, trials, seed, unbuilt)
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / ".compare.tmp"
@@ -146,6 +157,12 @@ def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str])
         r["not_replayed"].split(":")[0] for r in flat if r["not_replayed"]))
     summary["objects_not_built"] = unbuilt
     summary["settings"] = {"trials": trials, "seeds": [seed, seed + 1]}
+    summary["pose_cases"] = [
+        {"case": case, "value": value, "n_grasps": len(group),
+         **{k: v for k, v in cmp.agreement(group, "physical_success").items()
+            if k in ("n_replayed", "accuracy", "physical_rate", "simulated_rate")}}
+        for case in POSE_CASES for value in (True, False)
+        for group in [[r for r in flat if bool(r[case]) == value]] if group]
     summary["trust"] = trust_section(flat)
     return summary
 
@@ -249,6 +266,12 @@ def report_markdown(summary: dict) -> str:
               "Surrogate AUROC against `physical_success`: " + ", ".join(
                   f"`{k}` {'n/a' if v is None else round(v, 3)}"
                   for k, v in summary["surrogate_auroc"].items()) + ".", "",
+              "Recorded poses by case (the replay treats every case alike):", "",
+              "| case | value | grasps | replayed | accuracy | physical rate | simulated rate |",
+              "|:---|:---|---:|---:|---:|---:|---:|",
+              *(f"| {c['case']} | {c['value']} | {c['n_grasps']} | {c['n_replayed']} | "
+                f"{_pct(c['accuracy'])} | {_pct(c['physical_rate'])} | "
+                f"{_pct(c['simulated_rate'])} |" for c in summary.get("pose_cases", [])), "",
               *trust_markdown(summary.get("trust") or {}),
               "Not replayed, by reason: " + (", ".join(
                   f"{k}: {v}" for k, v in summary["not_replayed"].items()) or "none") + ".", ""]
