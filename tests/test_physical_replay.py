@@ -147,3 +147,23 @@ def test_graspsim_trust_reads_a_comparison_leaving_out_unreplayed_grasps(tmp_pat
     records = json.loads(capsys.readouterr().out)["results"]
     assert {r["surrogate"] for r in records} == {"sim_success_rate"}
     assert all(r["n_splits"] + r["skipped_splits"] == 2 for r in records)
+
+
+def test_the_worst_disagreements_are_drawn_at_their_recorded_pose(tmp_path, user_objects):
+    from graspsim.assets.objects import build_user_mesh
+    from graspsim.physical.gallery import disagreement_gallery, worst_disagreements
+    from graspsim.sim import ShakeConfig
+
+    mesh = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.07, 0.09)).export(mesh)
+    build_user_mesh(mesh, mass=0.1, name="box_panda", grids=False)
+    rows = [_row("pinch", [0.0, 0.0, 0.07], False, mesh), _row("miss", [0.0, 0.2, 0.07], False,
+                                                               mesh)]
+    flat = [{**r, "sim_label": label, "sim_success_rate": rate}
+            for r, label, rate in ((rows[0], True, 1.0), (rows[1], False, 0.0))]
+    assert [r["trial_id"] for r in worst_disagreements(flat)] == ["pinch"]  # the miss agrees
+    gallery = disagreement_gallery(flat, rows, tmp_path / "gallery", ShakeConfig())
+    assert gallery["trials"] == ["pinch"] and gallery["failed"] == []
+    assert (tmp_path / "gallery.png").stat().st_size > 1000
+    assert disagreement_gallery([flat[1]], rows, tmp_path / "none", ShakeConfig())["figure"] \
+        is None

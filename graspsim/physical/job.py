@@ -131,11 +131,17 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     tmp = out / ".compare.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
+    from graspsim.physical.gallery import disagreement_gallery
+
+    gallery = disagreement_gallery(flat, rows, tmp / "gallery", config)
+    if gallery["figure"]:
+        gallery["figure"] = [Path(p).name for p in gallery["figure"]]
+    summary["gallery"] = gallery
     pq.write_table(pa.Table.from_pylist(flat), tmp / "compare.parquet")
     (tmp / "compare.json").write_text(json.dumps(cmp.json_clean(summary), indent=1) + "\n")
     (tmp / "report.md").write_text(report_markdown(summary))
-    for name in ("compare.parquet", "compare.json", "report.md"):
-        os.replace(tmp / name, out / name)
+    for path in sorted(tmp.iterdir()):
+        os.replace(path, out / path.name)
     tmp.rmdir()
     return summary
 
@@ -209,6 +215,18 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
             "records": records}
 
 
+def gallery_markdown(gallery: dict) -> list[str]:
+    """The report's gallery of the worst disagreements (nothing when none disagree)."""
+    if not gallery.get("figure"):
+        return []
+    lines = ["## The worst disagreements", "",
+             "![The replays that disagree most with the robot](gallery.png)", "",
+             "Trials: " + ", ".join(f"`{t}`" for t in gallery["trials"]) + ".", ""]
+    if gallery["failed"]:
+        lines += ["Renders that failed: " + "; ".join(gallery["failed"]), ""]
+    return lines
+
+
 def trust_markdown(trust: dict) -> list[str]:
     """The report's trust lines: per method and classifier, coverage and precision."""
     if "records" not in trust:
@@ -272,6 +290,7 @@ def report_markdown(summary: dict) -> str:
               *(f"| {c['case']} | {c['value']} | {c['n_grasps']} | {c['n_replayed']} | "
                 f"{_pct(c['accuracy'])} | {_pct(c['physical_rate'])} | "
                 f"{_pct(c['simulated_rate'])} |" for c in summary.get("pose_cases", [])), "",
+              *gallery_markdown(summary.get("gallery") or {}),
               *trust_markdown(summary.get("trust") or {}),
               "Not replayed, by reason: " + (", ".join(
                   f"{k}: {v}" for k, v in summary["not_replayed"].items()) or "none") + ".", ""]

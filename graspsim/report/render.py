@@ -121,10 +121,13 @@ def _phase_steps(line: Timeline, palm_positions: np.ndarray, config: ShakeConfig
     }
 
 
-def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None) -> KeyFrames:
+def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None,
+               runner: TrialRunner | None = None) -> KeyFrames:
     """Run ``grasp``'s nominal trial up to the last of ``phases`` and keep those states.
 
-    phases : names from :data:`PHASES`. Raises UnknownObjectError / GraspError for a grasp that
+    phases : names from :data:`PHASES`. runner : the TrialRunner of a scene of its own (a
+    physical trial's replay: :mod:`graspsim.physical.replay`); default the object's shake scene
+    with ``config``. Raises UnknownObjectError / GraspError for a grasp that
     cannot be run (unknown object, palm inside the object, start pose in collision or below the
     table) and GraspError when the simulation went unstable before the last frame.
     """
@@ -133,8 +136,9 @@ def key_frames(grasp: Grasp, phases=PHASES, config: ShakeConfig | None = None) -
         raise ConfigError(f"no key frame asked for: choose from {list(PHASES)}")
     refuse_unknown_keys(phases, PHASES, "key frame(s)")
     config = config or ShakeConfig()
-    check_grasp(grasp)
-    runner = TrialRunner(shake_scene(grasp.object, config.scene, grasp.hand), config)
+    if runner is None:
+        check_grasp(grasp)
+        runner = TrialRunner(shake_scene(grasp.object, config.scene, grasp.hand), config)
     prepared = runner.nominal_trial(grasp)
     palm = runner.scene.palm_pose(grasp.pose)
     who = f"{grasp.object} grasp {grasp.name!r}" if grasp.name else f"the {grasp.object} grasp"
@@ -248,16 +252,17 @@ def _draw(frames: KeyFrames, phases: tuple[str, ...], width: int, height: int,
 
 
 def render_grasp(grasp: Grasp, width: int = 640, height: int = 480, *,
-                 camera: Camera | None = None, config: ShakeConfig | None = None) -> np.ndarray:
+                 camera: Camera | None = None, config: ShakeConfig | None = None,
+                 runner: TrialRunner | None = None) -> np.ndarray:
     """(height, width, 3) uint8 RGB picture of ``grasp`` closed on its object (end of settling).
 
     width, height : pixels. camera : the view (default: fitted, see :class:`Camera`).
     config : the shake protocol whose approach and closing are simulated (default ShakeConfig()).
     Raises GraspError / UnknownObjectError for a grasp that cannot be run, RenderError when no
-    OpenGL context can be created.
+    OpenGL context can be created. runner : as for :func:`key_frames`.
     """
     _check_size(width, height)
-    frames = key_frames(grasp, ("closed",), config)
+    frames = key_frames(grasp, ("closed",), config, runner)
     return _draw(frames, ("closed",), width, height, camera)[0]
 
 

@@ -1,0 +1,58 @@
+"""The comparison's gallery: the replayed grasps whose simulated rate disagrees most with what
+the real robot did, each drawn closed on its object (MuJoCo, offscreen) at its recorded pose."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from graspsim.errors import GraspsimError
+
+
+def worst_disagreements(flat: list[dict], k: int = 12) -> list[dict]:
+    """Up to ``k`` replayed rows ordered by |simulated rate - physical success|, largest first
+    (ties by trial id), only rows that disagree in label."""
+    rows = [r for r in flat if r.get("sim_label") is not None
+            and bool(r["sim_label"]) != bool(r["physical_success"])]
+    rows.sort(key=lambda r: (-abs(r["sim_success_rate"] - float(r["physical_success"])),
+                             r["trial_id"]))
+    return rows[:k]
+
+
+def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, config,
+                         k: int = 12, size: tuple[int, int] = (240, 180)) -> dict:
+    """Draw :func:`worst_disagreements` into ``stem``.png/.pdf: ``{"figure": [paths] or None,
+    "trials": [ids], "failed": [why]}`` (no figure when nothing disagrees)."""
+    from graspsim.assets.objects import load
+    from graspsim.physical.replay import place, replay_grasp, replay_scene
+    from graspsim.report.gallery import gallery_figure
+    from graspsim.report.render import render_grasp
+    from graspsim.sim.rollout import TrialRunner
+
+    worst = worst_disagreements(flat, k)
+    if not worst:
+        return {"figure": None, "trials": [], "failed": []}
+    by_id = {r["trial_id"]: r for r in table_rows}
+    images, captions, failed = [], [], []
+    for r in worst:
+        row = by_id[r["trial_id"]]
+        caption = (f"{r['object']} {r['setup']}\nphysical "
+                   f"{'held' if r['physical_success'] else 'failed'}, sim "
+                   f"{r['sim_success_rate']:.1f}")
+        try:
+            placed = place(load(row["object"]), row["object_pos"], row["object_quat"])
+            runner = TrialRunner(replay_scene(placed, config.scene), config)
+            grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"],
+                                 name=row["trial_id"], hand_frame=row.get("hand_frame", "tcp"))
+            image = render_grasp(grasp, *size, config=config, runner=runner)
+        except GraspsimError as exc:
+            failed.append(f"{r['trial_id']}: {exc}")
+            image = np.full((size[1], size[0], 3), 200, dtype=np.uint8)
+            caption += "\n(render failed)"
+        images.append(image)
+        captions.append(caption)
+    figure = gallery_figure(images, captions, stem,
+                            title=f"The {len(worst)} replays that disagree most with the robot")
+    return {"figure": [str(p) for p in figure], "trials": [r["trial_id"] for r in worst],
+            "failed": failed}
