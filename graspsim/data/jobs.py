@@ -215,8 +215,9 @@ def _watch_parent(parent: int) -> None:
         time.sleep(1.0)
 
 
-def _init_worker(parent: int) -> None:
-    """Pool worker start: leave Ctrl-C to the job, exit when the job dies."""
+def init_worker(parent: int) -> None:
+    """Pool worker start: leave Ctrl-C to the job, exit when the job (process ``parent``) dies
+    (also for :mod:`graspsim.physical.job`'s pool)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
@@ -244,7 +245,7 @@ class LocalExecutor:
             os.environ.setdefault(key, value)  # inherited by the spawned workers
         self._pool = cf.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=_init_worker, initargs=(os.getpid(),))
+            initializer=init_worker, initargs=(os.getpid(),))
         return self
 
     def __exit__(self, *exc) -> None:

@@ -107,8 +107,11 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     failed: dict[str, str] = {}
     todo = [r for r in rows if r["object"] not in unbuilt]
     workers = workers or os.cpu_count() or 1
+    from graspsim.data.jobs import init_worker
+
     with cf.ProcessPoolExecutor(max_workers=workers,
-                                mp_context=multiprocessing.get_context("spawn")) as pool:
+                                mp_context=multiprocessing.get_context("spawn"),
+                                initializer=init_worker, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed): r["trial_id"]
                    for r in todo}
         for k, future in enumerate(cf.as_completed(futures), 1):
