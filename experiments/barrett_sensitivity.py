@@ -42,7 +42,9 @@ def main() -> None:
     parser.add_argument("--frictions", type=_floats, default=[0.4, 0.6, 0.8, 1.0])
     parser.add_argument("--noises", type=_floats, default=[0.003, 0.01])
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--out", type=Path, default=None,
+                        help="write the JSON line here too (experiments/physical/"
+                        "barrett_sensitivity.json is what the fidelity report shows)")
     args = parser.parse_args()
 
     thesis = read_toml(EXPERIMENTS_DIR / "thesis.toml")

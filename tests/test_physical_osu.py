@@ -51,3 +51,15 @@ def test_intervals_and_ranks_by_hand():
     assert spearman([1, 2, 3], [3, 2, 1]) == pytest.approx(-1.0)
     assert spearman([1, 1, 2], [1, 2, 3]) == pytest.approx(0.866, abs=1e-3)  # ties averaged
     assert spearman([1, 1, 1], [1, 2, 3]) is None
+
+
+def test_the_sensitivity_record_reads_as_a_table():
+    from graspsim.physical.osu import sensitivity_markdown
+
+    record = {"grasps_per_object": 10, "trials": 5, "seed": 1, "physical_base_rate": 0.508,
+              "settings": [{"friction": 0.4, "pose_noise": 0.01, "base_rate": 0.5,
+                            "spearman_vs_physical": None},
+                           {"friction": 1.0, "pose_noise": 0.003, "base_rate": 0.8,
+                            "spearman_vs_physical": 0.25}]}
+    text = "\n".join(sensitivity_markdown(record))
+    assert "| 0.4 | 10 | 50% | n/a |" in text and "| 1 | 3 | 80% | 0.25 |" in text

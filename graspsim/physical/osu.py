@@ -27,6 +27,9 @@ from graspsim.paths import EXPERIMENTS_DIR
 
 #: The replication's grasp list, shipped with its licence.
 OSU_CSV = EXPERIMENTS_DIR / "physical" / "osu_barrett" / "grasp_list.csv"
+#: The sensitivity study's record (``experiments/barrett_sensitivity.py --out``), shown by the
+#: fidelity report when present.
+SENSITIVITY_JSON = EXPERIMENTS_DIR / "physical" / "barrett_sensitivity.json"
 #: The replication's object names -> graspsim's.
 OSU_NAMES = {"pitcher": "pitcher", "box": "cereal_box", "cd": "cd_case",
              "wineglass": "martini_glass", "soap": "soap_dispenser", "bottle": "water_bottle",
@@ -139,4 +142,22 @@ def comparison_markdown(result: dict) -> list[str]:
               for r in result["per_object"]]
     lines += [f"| *{r['type']}* | {_cell(r['physical'])} | {_cell(r['graspsim'])} |"
               for r in result["per_type"]]
+    return [*lines, ""]
+
+
+def sensitivity_markdown(record: dict) -> list[str]:
+    """The fidelity report's lines for a sensitivity record (experiments/barrett_sensitivity.py):
+    per contact friction and pose noise, the base rate and the Spearman rank against the
+    replication."""
+    lines = ["#### Sensitivity: contact friction and pose noise", "",
+             f"`experiments/barrett_sensitivity.py` ({record['grasps_per_object']} grasps per "
+             f"object, {record['trials']} trials, seed {record['seed']}; the same grasps in "
+             "every setting): the base rate and the per-object ranking against the "
+             f"replication's ({100 * record['physical_base_rate']:.0f}%).", "",
+             "| contact friction | pose noise (mm) | base rate | Spearman vs physical |",
+             "|---:|---:|---:|---:|"]
+    for r in record["settings"]:
+        rho = r["spearman_vs_physical"]
+        lines.append(f"| {r['friction']:g} | {1000 * r['pose_noise']:g} | "
+                     f"{100 * r['base_rate']:.0f}% | {'n/a' if rho is None else f'{rho:.2f}'} |")
     return [*lines, ""]

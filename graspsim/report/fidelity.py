@@ -19,11 +19,17 @@ from :func:`summarize` and :func:`write_fidelity`:
 from __future__ import annotations
 
 import collections
+import json
 from pathlib import Path
 
 import numpy as np
 
-from graspsim.physical.osu import OSU_CSV, comparison_markdown
+from graspsim.physical.osu import (
+    OSU_CSV,
+    SENSITIVITY_JSON,
+    comparison_markdown,
+    sensitivity_markdown,
+)
 from graspsim.physical.osu import comparison as osu_comparison
 from graspsim.schema import held
 
@@ -184,6 +190,8 @@ def write_fidelity(folder: Path, table, shake_config, seed: int = 0,
     summary = summarize(table, threshold)
     if OSU_CSV.is_file() and "contact_links" in table.column_names:
         summary["osu"] = osu_comparison(table)  # the Barrett against its lab, by rates
+    if SENSITIVITY_JSON.is_file():
+        summary["osu_sensitivity"] = json.loads(SENSITIVITY_JSON.read_text())
     report = validate(shake_config)
     figures = {"base_rates": base_rate_figure(summary, folder / "fidelity_base_rates")}
     rows = gallery.pick_gallery(table.column("object").to_pylist(), gallery_size, seed)
@@ -253,6 +261,8 @@ def fidelity_markdown(fidelity: dict, figure) -> str:
                          f"{_pct(low)}-{_pct(high)} | {b['mean']:.2f} |")
     if s.get("osu"):
         lines += ["", *comparison_markdown(s["osu"])]
+    if s.get("osu_sensitivity"):
+        lines += sensitivity_markdown(s["osu_sensitivity"])
     total = sum(s["failure_modes"].values())
     lines += ["", "### How trials failed", "",
               f"{total} failed trials: " + ", ".join(
