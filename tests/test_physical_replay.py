@@ -167,3 +167,24 @@ def test_the_worst_disagreements_are_drawn_at_their_recorded_pose(tmp_path, user
     assert (tmp_path / "gallery.png").stat().st_size > 1000
     assert disagreement_gallery([flat[1]], rows, tmp_path / "none", ShakeConfig())["figure"] \
         is None
+
+
+def test_a_hand_written_csv_is_imported_and_compared(tmp_path, user_objects):
+    mesh = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.07, 0.09)).export(mesh)
+    w, x, y, z = DOWN
+    (tmp_path / "trials.csv").write_text(
+        "object,mesh,mass,object_x,object_y,object_z,object_qw,object_qx,object_qy,object_qz,"
+        "hand,hand_x,hand_y,hand_z,hand_qw,hand_qx,hand_qy,hand_qz,grasped,stability,setup\n"
+        f"box_csv,box.stl,0.1,0,0,0.045,1,0,0,0,parallel_jaw,0,0,0.07,{w},{x},{y},{z},1,1,lab\n"
+        f"box_csv,box.stl,0.1,0,0,0.045,1,0,0,0,parallel_jaw,0,0.2,0.07,{w},{x},{y},{z},0,0,lab\n")
+    table = tmp_path / "trials.parquet"
+    assert main(["physical", "import", "csv", str(tmp_path / "trials.csv"), "--out", str(table),
+                 "--no-frame-check"]) == 0
+    out = tmp_path / "compare"
+    assert main(["physical", "compare", str(table), "--out", str(out), "--trials", "2",
+                 "--workers", "1"]) == 0
+    summary = json.loads((out / "compare.json").read_text())
+    assert summary["n_replayed"] == 2 and summary["confusion"] == {"tp": 1, "fp": 0, "fn": 0,
+                                                                   "tn": 1}
+    assert [r["planner"] for r in summary["per_planner"]] == ["lab"]
