@@ -61,7 +61,7 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert compared["pinch"]["wrench_volume"] is not None and "equilateralness" in compared["pinch"]
     assert compared["miss"]["sim_label"] is False and compared["miss"]["sim_grasped"] is False
     assert compared["inside"]["sim_label"] is None and compared["inside"]["sim_invalid"] == 2
-    assert compared["inside"]["not_replayed"].startswith("no valid trial: the start pose is "
+    assert compared["inside"]["not_replayed"].startswith("invalid trials: the start pose is "
                                                          "in collision")
     assert abs(compared["pinch"]["table_shift"]) < 1e-6  # the box stands on the table
     summary = json.loads((out / "compare.json").read_text())
@@ -69,7 +69,7 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert summary["accuracy"] == 1.0 and summary["confusion"] == {"tp": 1, "fp": 0, "fn": 0,
                                                                    "tn": 1}
     assert summary["grasped"]["accuracy"] == 1.0
-    assert summary["not_replayed"] == {"no valid trial": 1}
+    assert summary["not_replayed"] == {"invalid trials": 1}
     assert summary["seed_agreement"]["n"] == 2
     assert "## Against `physical_success`" in (out / "report.md").read_text()
     assert compared["pinch"]["between"] and not compared["miss"]["between"]

@@ -66,8 +66,12 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
     out["sim_valid"] = sum(s in ("success", "failure") for s in statuses)
     out["sim_invalid"] = sum(s == "invalid" for s in statuses)
     out["sim_unstable"] = sum(s == "unstable" for s in statuses)
-    out["not_replayed"] = why or (None if out["sim_label"] is not None else
-                                  "no valid trial: " + "; ".join(result.get("sim_reasons", [])))
+    if why or out["sim_label"] is not None:
+        out["not_replayed"] = why or None
+    elif out["sim_invalid"]:  # a reason per invalid trial: the start pose in collision, ...
+        out["not_replayed"] = "invalid trials: " + "; ".join(result.get("sim_reasons", []))
+    else:  # the contact solver diverged in every trial (graspsim.sim.outcome: unstable)
+        out["not_replayed"] = "unstable trials: " + "; ".join(result.get("sim_reasons", []))
     score = result.get("score") or {}
     energies = score.get("energies") or {}
     for name in SURROGATES:

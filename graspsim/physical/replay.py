@@ -133,7 +133,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     "sim_grasped", "sim_statuses", "sim_reasons", "table_shift", "score"}``: the success rate
     and label of the whole protocol, the share of valid trials whose object was lifted with the
     hand (it failed, if at all, after the lift) and its label at the same threshold, the
-    trials' statuses, the invalid trials' reasons, the z move of the object, and with
+    trials' statuses, the invalid and unstable trials' reasons, the z move of the object, and with
     ``scored`` the nominal closed grasp's energies and metrics (None when the hand does not
     close on it). A row whose object does not build raises ReplayError."""
     from graspsim.schema import held
@@ -160,5 +160,6 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
             "sim_grasped": None if grasped_rate is None else
             bool(held(grasped_rate, config.success_threshold)),
             "sim_statuses": [o.status for o in result.trials],
-            "sim_reasons": sorted({o.reason for o in result.trials if o.status == "invalid"}),
+            "sim_reasons": sorted({o.reason for o in result.trials
+                                   if o.status in ("invalid", "unstable")}),
             "table_shift": placed.shift, "score": score}
