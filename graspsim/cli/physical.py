@@ -83,9 +83,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
                           seed=args.seed, progress=progress)
     if args.json:
-        from graspsim.physical.compare import json_clean
+        from graspsim.jsonfile import json_ready
 
-        print(json.dumps(json_clean(summary)))
+        print(json.dumps(json_ready(summary)))
         return 0
     print(f"{args.out}: {summary['n_replayed']} of {summary['n_grasps']} grasps replayed; "
           f"against physical_success accuracy {summary['accuracy']}, balanced "

@@ -83,3 +83,13 @@ def tpr_at_fpr(truth: np.ndarray, score: np.ndarray, fpr_levels) -> np.ndarray:
     # fpr is non-decreasing along the curve, so the best tpr within a level is at its last point.
     reach = np.searchsorted(fpr, levels + 1e-12, side="right") - 1
     return tpr[reach]
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95% by default) of a proportion k / n ((0, 1) for n = 0)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(centre - half), float(centre + half)

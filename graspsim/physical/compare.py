@@ -20,8 +20,6 @@ No MuJoCo here: the inputs are plain columns.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 #: Bin edges of the reliability diagram (simulated success rate).
@@ -29,15 +27,14 @@ RELIABILITY_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 
 
 def auroc(score, truth) -> float | None:
-    """Area under the ROC curve of ``score`` for boolean ``truth`` (Mann-Whitney, ties half);
-    None when ``truth`` holds one class."""
-    score, truth = np.asarray(score, dtype=float), np.asarray(truth, dtype=bool)
-    pos, neg = score[truth], score[~truth]
-    if len(pos) == 0 or len(neg) == 0:
+    """Area under the ROC curve of ``score`` for boolean ``truth`` (scikit-learn's
+    ``roc_auc_score``: ties count half); None when ``truth`` holds one class."""
+    from sklearn.metrics import roc_auc_score
+
+    truth = np.asarray(truth, dtype=bool)
+    if truth.all() or not truth.any():
         return None
-    greater = (pos[:, None] > neg[None, :]).sum()
-    ties = (pos[:, None] == neg[None, :]).sum()
-    return float((greater + 0.5 * ties) / (len(pos) * len(neg)))
+    return float(roc_auc_score(truth, np.asarray(score, dtype=float)))
 
 
 def _ratio(a: int, b: int) -> float | None:
@@ -104,14 +101,3 @@ def seed_agreement(first: list[dict], second: list[dict]) -> dict:
     same = sum(a == b for a, b in pairs)
     return {"n": len(pairs), "same_label": same,
             "agreement": same / len(pairs) if pairs else None}
-
-
-def json_clean(value):
-    """NaN-free plain values (None for a missing figure)."""
-    if isinstance(value, dict):
-        return {k: json_clean(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [json_clean(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

@@ -5,10 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from graspsim.errors import GraspsimError
-
 
 def worst_disagreements(flat: list[dict], k: int = 12) -> list[dict]:
     """Up to ``k`` replayed rows ordered by |simulated rate - physical success|, largest first
@@ -26,7 +22,7 @@ def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, c
     "trials": [ids], "failed": [why]}`` (no figure when nothing disagrees)."""
     from graspsim.assets.objects import load
     from graspsim.physical.replay import place, replay_grasp, replay_scene
-    from graspsim.report.gallery import gallery_figure
+    from graspsim.report.gallery import gallery_figure, render_tile
     from graspsim.report.render import render_grasp
     from graspsim.sim.rollout import TrialRunner
 
@@ -40,15 +36,17 @@ def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, c
         caption = (f"{r['object']} {r['setup']}\nphysical "
                    f"{'held' if r['physical_success'] else 'failed'}, sim "
                    f"{r['sim_success_rate']:.1f}")
-        try:
+
+        def draw(row=row):
             placed = place(load(row["object"]), row["object_pos"], row["object_quat"])
             runner = TrialRunner(replay_scene(placed, config.scene), config)
             grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"],
                                  name=row["trial_id"], hand_frame=row.get("hand_frame", "tcp"))
-            image = render_grasp(grasp, *size, config=config, runner=runner)
-        except GraspsimError as exc:
-            failed.append(f"{r['trial_id']}: {exc}")
-            image = np.full((size[1], size[0], 3), 200, dtype=np.uint8)
+            return render_grasp(grasp, *size, config=config, runner=runner)
+
+        image, why = render_tile(draw, size, r["trial_id"])
+        if why:
+            failed.append(why)
             caption += "\n(render failed)"
         images.append(image)
         captions.append(caption)

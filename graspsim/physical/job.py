@@ -23,7 +23,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from graspsim.errors import GraspsimError
+from graspsim.jsonfile import json_ready
 from graspsim.physical import compare as cmp
+from graspsim.schema import METRIC_NAMES
 
 #: Surrogates whose AUROC against the physical outcome the report gives: column, and whether a
 #: higher value means a better grasp.
@@ -79,8 +81,6 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
             out[name] = energies.get(name[len("energy_"):])
     out["epsilon"] = score.get("gws_epsilon")
     out["wrench_volume"] = score.get("volume")
-    from graspsim.schema import METRIC_NAMES
-
     for name in METRIC_NAMES:  # the thesis' eleven metrics (None where the hand has none)
         out.setdefault(name, (score.get("metrics") or {}).get(name))
     return out
@@ -145,7 +145,7 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
         gallery["figure"] = [Path(p).name for p in gallery["figure"]]
     summary["gallery"] = gallery
     pq.write_table(pa.Table.from_pylist(flat), tmp / "compare.parquet")
-    (tmp / "compare.json").write_text(json.dumps(cmp.json_clean(summary), indent=1) + "\n")
+    (tmp / "compare.json").write_text(json.dumps(json_ready(summary), indent=1) + "\n")
     (tmp / "report.md").write_text(report_markdown(summary))
     for path in sorted(tmp.iterdir()):
         os.replace(path, out / path.name)
@@ -199,7 +199,6 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
 
     from graspsim.learn.dataset import grasps_from_columns
     from graspsim.learn.trust import trust_records
-    from graspsim.schema import METRIC_NAMES
 
     done = [r for r in flat if r["sim_label"] is not None]
     truths = {bool(r["physical_success"]) for r in done}

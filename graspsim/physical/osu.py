@@ -18,11 +18,11 @@ No MuJoCo here: a dataset table in, plain records out.
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 
 import numpy as np
 
+from graspsim.learn import metrics
 from graspsim.paths import EXPERIMENTS_DIR
 
 #: The replication's grasp list, shipped with its licence.
@@ -40,14 +40,11 @@ HOLD = 0.8
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float] | None:
-    """95% Wilson score interval of k successes in n (None for n = 0)."""
+    """95% Wilson score interval of k successes in n, within [0, 1] (None for n = 0)."""
     if n == 0:
         return None
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+    low, high = metrics.wilson(k, n, z)
+    return max(0.0, low), min(1.0, high)
 
 
 def read_osu(path: str | Path = OSU_CSV) -> list[dict]:
@@ -84,19 +81,11 @@ def _rate(rows: list[dict]) -> dict:
             "interval": None if interval is None else list(interval)}
 
 
-def _ranks(values: list[float]) -> np.ndarray:
-    order = np.argsort(values, kind="stable")
-    ranks = np.empty(len(values))
-    ranks[order] = np.arange(len(values))
-    for v in set(values):  # ties share their mean rank
-        tied = [i for i, x in enumerate(values) if x == v]
-        ranks[tied] = ranks[tied].mean()
-    return ranks
-
-
 def spearman(a: list[float], b: list[float]) -> float | None:
     """Spearman's rank correlation (ties averaged); None when a side is constant."""
-    ra, rb = _ranks(a), _ranks(b)
+    from scipy.stats import rankdata
+
+    ra, rb = rankdata(a), rankdata(b)
     if ra.std() == 0 or rb.std() == 0:
         return None
     return float(np.corrcoef(ra, rb)[0, 1])

@@ -20,6 +20,7 @@ makes a trial invalid with the reason, never a failure.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -63,12 +64,19 @@ def build_object(name: str, mesh: str | Path, mass: float):
     return model
 
 
-def table_shift(model, object_world: np.ndarray) -> float:
-    """The world-z move (m) that puts the object's lowest vertex on the table top (z = 0)."""
+@functools.lru_cache(maxsize=16)
+def _mesh_vertices(path: str, stamp: int) -> np.ndarray:
+    """The vertices (n, 3) of a built object's mesh, read once per file version (``stamp``)."""
     import trimesh
 
-    mesh = trimesh.load_mesh(Path(model.folder) / f"{model.name}.obj", process=False)
-    points = mesh.vertices @ object_world[:3, :3].T + object_world[:3, 3]
+    return np.asarray(trimesh.load_mesh(path, process=False).vertices)
+
+
+def table_shift(model, object_world: np.ndarray) -> float:
+    """The world-z move (m) that puts the object's lowest vertex on the table top (z = 0)."""
+    path = Path(model.folder) / f"{model.name}.obj"
+    vertices = _mesh_vertices(str(path), path.stat().st_mtime_ns)
+    points = vertices @ object_world[:3, :3].T + object_world[:3, 3]
     return float(-points[:, 2].min())
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspsim.learn.metrics import wilson
 from graspsim.physical.osu import (
     OSU_CSV,
     SENSITIVITY_JSON,
@@ -81,16 +82,6 @@ def alignment_deg(quaternions: np.ndarray, principal_axes: np.ndarray,
             to_e1 = np.rad2deg(np.arccos(np.clip(cos[:, 0], -1.0, 1.0)))
             angle = np.minimum(to_e1, 90.0 - to_e1)
     return angle
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval (95% by default) of a proportion k / n."""
-    if n == 0:
-        return 0.0, 1.0
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(centre - half), float(centre + half)
 
 
 def _rates(rate: np.ndarray, threshold: float) -> dict:

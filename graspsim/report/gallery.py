@@ -48,15 +48,24 @@ def render_rows(table, rows: Sequence[int], shake_config, size: tuple[int, int],
     for i in rows:
         r = table_row(table, int(i))
         text = caption(r)
-        try:
-            image = render_grasp(grasp_from_row(r), *size, config=shake_config)
-        except GraspsimError as exc:
-            failed.append(f"{r['object']} #{r['index']}: {exc}")
-            image = np.full((size[1], size[0], 3), 200, dtype=np.uint8)
+        image, why = render_tile(
+            lambda r=r: render_grasp(grasp_from_row(r), *size, config=shake_config), size,
+            f"{r['object']} #{r['index']}")
+        if why:
+            failed.append(why)
             text += "\n(render failed)"
         images.append(image)
         captions.append(text)
     return images, captions, failed
+
+
+def render_tile(draw, size: tuple[int, int], who: str) -> tuple[np.ndarray, str | None]:
+    """``draw()``'s picture and None, or, when it raises a GraspsimError (a grasp that cannot
+    be run or drawn), a grey tile of ``size`` (width, height) and ``"who: why"``."""
+    try:
+        return draw(), None
+    except GraspsimError as exc:
+        return np.full((size[1], size[0], 3), 200, dtype=np.uint8), f"{who}: {exc}"
 
 
 def pick_gallery(objects: Sequence[str], k: int = 24, seed: int = 0) -> list[int]:
