@@ -268,18 +268,20 @@ def render_grasp(grasp: Grasp, width: int = 640, height: int = 480, *,
 
 def render_phases(grasp: Grasp, width: int = 320, height: int = 240, *,
                   phases=PHASES, camera: Camera | None = None,
-                  config: ShakeConfig | None = None, labels: bool = True) -> np.ndarray:
+                  config: ShakeConfig | None = None, labels: bool = True,
+                  runner: TrialRunner | None = None) -> np.ndarray:
     """(height, len(phases) * width, 3) uint8 RGB strip of the trial's key frames, side by side.
 
     width, height : pixels of each frame. phases : names from :data:`PHASES`, drawn left to
     right in the order given. All frames share one camera (fitted to the hand and object over
     every frame, so the lift and the shake show as motion against the table). labels : write
     each frame's phase and time (s) in its top-left corner; a 1-pixel white line separates
-    frames. Raises as :func:`render_grasp`.
+    frames. runner : as for :func:`key_frames` (a physical trial's replay). Raises as
+    :func:`render_grasp`.
     """
     _check_size(width, height)
     phases = tuple(phases)
-    frames = key_frames(grasp, phases, config)
+    frames = key_frames(grasp, phases, config, runner)
     images = _draw(frames, phases, width, height, camera)
     strip = np.concatenate(images, axis=1)
     for i in range(1, len(images)):

@@ -131,6 +131,13 @@ class TrialRunner:
 
     # -- preparing ----------------------------------------------------------------------------
 
+    def palm_poses(self, pose: np.ndarray, shake_phases) -> np.ndarray:
+        """(T, 4, 4) the palm's commanded world pose at every step of a trial whose palm is at
+        ``pose`` (4, 4) at the grasp: the shake protocol's (:func:`palm_trajectory`). A runner
+        of another protocol (:class:`graspsim.physical.stability.StabilityRunner`) overrides
+        this and :attr:`line`; the outcome rule reads the phases of :attr:`line`."""
+        return palm_trajectory(pose, self.config, self.line, shake_phases)
+
     def grasp_model(self, grasp: Grasp) -> tuple[mujoco.MjModel, MountedHand, np.ndarray]:
         """A model copy with the wrist mount at the grasp: (model, its hand, palm world pose).
         GraspError when the grasp is another hand's than the scene's."""
@@ -171,7 +178,7 @@ class TrialRunner:
         if pose[2, 3] < 0.0:
             return PreparedTrial(trial_model, None, None, None, record,
                                  "the palm is below the table top")
-        poses = palm_trajectory(pose, cfg, line, pert["shake_phases"])
+        poses = self.palm_poses(pose, pert["shake_phases"])
         try:
             wrist = hand.wrist_ctrl_trajectory(poses, line.dt)
         except WristSingularityError as exc:
