@@ -11,7 +11,8 @@ axes (``models/parallel_jaw/README.md``), so the palm pose is the tcp pose moved
 The object is built from its mesh by the user-mesh path (CoACD, cached under
 ``$GRASPSIM_OBJECTS_DIR``) and placed at its recorded pose, then moved along the world z so that
 its lowest vertex touches the table (the recorded poses are printed to a tenth of a millimetre
-and 1e-4 in rotation: an object may float or sink by a millimetre or two); the shift is reported.
+and 1e-4 in rotation: an object may float or sink by a millimetre or two; the shift is
+reported) and horizontally over the table's centre; the hand moves with it.
 Everything else is graspsim's trial (:class:`graspsim.sim.TrialRunner`): the approach from
 ``backoff`` behind the pose, close, lift, and the protocol's shake; a start pose in collision
 makes a trial invalid with the reason, never a failure.
@@ -53,15 +54,77 @@ def palm_from_tcp(tcp_world: np.ndarray) -> np.ndarray:
     return np.asarray(tcp_world, dtype=float) @ back
 
 
+#: A mesh that is not watertight (and that trimesh cannot repair) is replayed as its convex hull
+#: when the hull fits it: 90% of the mesh's vertices within this share of its smallest extent
+#: of the hull's surface (GRASPA's chips can: 3.7 mm of 83 mm, 4.5%; a banana's hull is 15%
+#: off and would be refused).
+HULL_FIT = 0.05
+
+
+def hull_fit(mesh) -> dict:
+    """How closely a mesh's convex hull fits it: the 90th percentile and the largest distance
+    (m) of its vertices (at most 5,000, evenly taken) from the hull's surface, and the share
+    of its smallest extent that the percentile is."""
+    import trimesh
+
+    hull = mesh.convex_hull
+    vertices = np.asarray(mesh.vertices)[::max(1, len(mesh.vertices) // 5000)]
+    gap = np.abs(trimesh.proximity.signed_distance(hull, vertices))
+    p90 = float(np.percentile(gap, 90))
+    return {"p90": p90, "max": float(gap.max()), "share": p90 / float(min(mesh.extents))}
+
+
 def build_object(name: str, mesh: str | Path, mass: float):
-    """The user object of a trial's mesh (built once, then the cache): an ObjectModel."""
+    """The user object of a trial's mesh (built once, then the cache): an ObjectModel. A mesh
+    that is not watertight is built from its convex hull when the hull fits it (:data:`HULL_FIT`;
+    the model's ``notes`` say so), else ReplayError with both reasons."""
     from graspsim.assets.objects import build_user_mesh
 
     try:
         model, _ = build_user_mesh(mesh, mass=mass, name=name, grids=False)
     except GraspsimError as exc:
-        raise ReplayError(f"object {name!r} ({mesh}) does not build: {exc}") from exc
+        if "not watertight" not in str(exc):
+            raise ReplayError(f"object {name!r} ({mesh}) does not build: {exc}") from exc
+        hull = _hull_mesh(name, mesh)
+        if hull is None:
+            raise ReplayError(f"object {name!r} ({mesh}) does not build: {exc}; its convex "
+                              f"hull does not fit it within {HULL_FIT:.0%} of its smallest "
+                              "extent either") from exc
+        model, _ = build_user_mesh(hull, mass=mass, name=name, grids=False)
     return model
+
+
+def _hull_mesh(name: str, mesh: str | Path) -> Path | None:
+    """The convex hull of ``mesh`` written under the user objects folder (None if it does not
+    fit, :data:`HULL_FIT`); its fit goes beside it as JSON."""
+    import json
+
+    import trimesh
+
+    from graspsim.paths import user_objects_dir
+
+    source = trimesh.load_mesh(str(mesh))
+    fit = hull_fit(source)
+    if fit["share"] > HULL_FIT:
+        return None
+    folder = user_objects_dir() / "_hulls"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.stl"
+    tmp = path.with_suffix(".tmp.stl")
+    source.convex_hull.export(tmp)
+    tmp.replace(path)
+    (folder / f"{name}.json").write_text(json.dumps({"source": str(mesh), **fit}) + "\n")
+    return path
+
+
+def hull_note(name: str) -> dict | None:
+    """The hull fit of an object built from its convex hull by :func:`build_object`, or None."""
+    import json
+
+    from graspsim.paths import user_objects_dir
+
+    path = user_objects_dir() / "_hulls" / f"{name}.json"
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 @functools.lru_cache(maxsize=16)
@@ -83,21 +146,32 @@ def table_shift(model, object_world: np.ndarray) -> float:
 @dataclasses.dataclass(frozen=True)
 class PlacedObject:
     """An object model placed at a recorded pose: ``model`` (its resting pose replaced by the
-    placement), ``world`` (4, 4) the pose used, ``shift`` the z move applied (m)."""
+    placement), ``world`` (4, 4) the pose used (in the scene), ``shift`` the z move applied (m),
+    ``centring`` the horizontal move (2,) m that brought the object over the table's centre."""
 
     model: object
     world: np.ndarray
     shift: float
+    centring: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def move(self) -> np.ndarray:
+        """(3,) the whole move from the recorded pose to the scene's, m: the hand's too."""
+        return np.array([*self.centring, self.shift])
 
 
 def place(model, object_pos, object_quat) -> PlacedObject:
-    """The object resting on the table at its recorded pose (moved along z to touch it)."""
+    """The object resting on the table at its recorded pose, moved along z to touch it and
+    horizontally to stand over the table's centre (the scene's table is 1 m square, a board's
+    frame may put an object half a metre from its origin: GRASPA's layout 1 has the banana at
+    x = -0.51 m, off the table's edge, where it fell through the floor)."""
     world = pose_matrix(object_pos, object_quat)
     shift = table_shift(model, world)
-    world[2, 3] += shift
+    centring = (-float(world[0, 3]), -float(world[1, 3]))
+    world[:3, 3] += [*centring, shift]
     placed = dataclasses.replace(model, resting_pos=world[:3, 3].copy(),
                                  resting_quat=mat_to_quat(world[:3, :3]), riser=None)
-    return PlacedObject(placed, world, shift)
+    return PlacedObject(placed, world, shift, centring)
 
 
 def replay_scene(placed: PlacedObject, settings=None):
@@ -122,7 +196,7 @@ def replay_grasp(placed: PlacedObject, hand_pos, hand_quat, name: str = "",
         tcp = tcp @ pose_matrix((0.0, 0.0, TCP_DEPTH + 0.0584), (1.0, 0.0, 0.0, 0.0))
     elif hand_frame != "tcp":
         raise ReplayError(f"hand_frame {hand_frame!r}: a Panda pose places its tcp or root")
-    tcp[2, 3] += placed.shift  # the hand moves with the object it was planned on
+    tcp[:3, 3] += placed.move  # the hand moves with the object it was planned on
     palm = np.linalg.inv(placed.world) @ palm_from_tcp(tcp)
     return Grasp(object=placed.model.name, position=palm[:3, 3],
                  quaternion=mat_to_quat(palm[:3, :3]), spread=0.0, preshape=(0.0, 0.0),
@@ -134,16 +208,23 @@ def replay_grasp(placed: PlacedObject, hand_pos, hand_quat, name: str = "",
 NOT_LIFTED = ("never_lifted", "dropped_lift")
 
 
-def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool = True) -> dict:
-    """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig).
+def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool = True,
+           protocol=None) -> dict:
+    """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig):
+    graspsim's shake, or with ``protocol`` (a
+    :class:`graspsim.physical.stability.StabilityProtocol`) GRASPA's stability trajectory, whose
+    result also holds ``sim_stability``, the mean over valid trials of the share of rotated
+    waypoints at which the object was still held (None without a valid trial).
 
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
-    "sim_grasped", "sim_statuses", "sim_reasons", "table_shift", "score"}``: the success rate
-    and label of the whole protocol, the share of valid trials whose object was lifted with the
-    hand (it failed, if at all, after the lift) and its label at the same threshold, the
-    trials' statuses, the invalid and unstable trials' reasons, the z move of the object, and with
-    ``scored`` the nominal closed grasp's energies and metrics (None when the hand does not
-    close on it). A row whose object does not build raises ReplayError."""
+    "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift", "score"}``:
+    the success rate and label of the whole protocol, the share of valid trials whose object was
+    lifted with the hand (it failed, if at all, after the lift) and its label at the same
+    threshold, the trials' statuses, the failed trials' failure modes
+    (:data:`graspsim.sim.outcome.FAILURE_MODES`), the invalid and unstable trials' reasons, the
+    z move of the object, and with ``scored`` the nominal closed grasp's energies and metrics
+    (None when the hand does not close on it).
+    A row whose object does not build raises ReplayError."""
     from graspsim.schema import held
     from graspsim.scoring import score as score_grasp
     from graspsim.sim.rollout import TrialRunner
@@ -153,7 +234,13 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     scene = replay_scene(placed, config.scene)
     grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"], name=row["trial_id"],
                          hand_frame=row.get("hand_frame", "tcp"))
-    result = TrialRunner(scene, config).shake(grasp, trials, seed, with_closed=scored)
+    if protocol is None:
+        runner = TrialRunner(scene, config)
+    else:
+        from graspsim.physical.stability import StabilityRunner
+
+        runner = StabilityRunner(scene, config, protocol)
+    result = runner.shake(grasp, trials, seed, with_closed=scored)
     valid = [o for o in result.trials if o.valid]
     lifted = [o.status == "success" or o.failure_mode not in NOT_LIFTED for o in valid]
     grasped_rate = sum(lifted) / len(lifted) if lifted else None
@@ -166,8 +253,15 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     return {"trial_id": row["trial_id"], "sim_success_rate": result.success_rate,
             "sim_label": result.label, "sim_grasped_rate": grasped_rate,
             "sim_grasped": None if grasped_rate is None else
-            bool(held(grasped_rate, config.success_threshold)),
+            bool(held(grasped_rate, runner.config.success_threshold)),
             "sim_statuses": [o.status for o in result.trials],
+            "sim_failure_modes": [o.failure_mode for o in result.trials if o.failure_mode],
             "sim_reasons": sorted({o.reason for o in result.trials
                                    if o.status in ("invalid", "unstable")}),
-            "table_shift": placed.shift, "score": score}
+            "table_shift": placed.shift, "score": score,
+            **({} if protocol is None else {"sim_stability": _mean_stability(runner, valid)})}
+
+
+def _mean_stability(runner, valid) -> float | None:
+    scores = [runner.stability(o) for o in valid]
+    return sum(scores) / len(scores) if scores else None
