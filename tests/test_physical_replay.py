@@ -76,6 +76,15 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert not compared["pinch"]["pad_in_board"] and compared["inside"]["pad_in_board"]
     cases = {(c["case"], c["value"]): c["n_grasps"] for c in summary["pose_cases"]}
     assert cases[("between", True)] == 1 and cases[("between", False)] == 2  # inside: pads low
+    # the default protocol is GRASPA's stability trajectory, graspsim's shake run beside it
+    assert summary["settings"]["protocol"] == "graspa"
+    assert compared["pinch"]["sim_stability"] == 1.0 and compared["miss"]["sim_stability"] == 0
+    assert compared["pinch"]["shake_label"] is True and compared["miss"]["shake_label"] is False
+    assert summary["shake"]["n_replayed"] == 2 and summary["shake"]["accuracy"] == 1.0
+    assert summary["stability"]["n"] == 2 and summary["stability"]["mean_absolute_error"] == 0
+    assert [r["layout"] for r in summary["per_layout"]] == ["one"]
+    assert summary["per_layout"][0]["n_replayed"] == 2
+    assert "## Protocol and layouts" in (out / "report.md").read_text()
 
 
 def test_the_agreement_figures_by_hand():
@@ -183,8 +192,41 @@ def test_a_hand_written_csv_is_imported_and_compared(tmp_path, user_objects):
                  "--no-frame-check"]) == 0
     out = tmp_path / "compare"
     assert main(["physical", "compare", str(table), "--out", str(out), "--trials", "2",
-                 "--workers", "1"]) == 0
+                 "--workers", "1", "--protocol", "shake"]) == 0
     summary = json.loads((out / "compare.json").read_text())
     assert summary["n_replayed"] == 2 and summary["confusion"] == {"tp": 1, "fp": 0, "fn": 0,
                                                                    "tn": 1}
+    assert summary["settings"]["protocol"] == "shake" and "shake" not in summary
+    assert summary["stability"]["n"] == 0  # graspsim's shake has no waypoints
     assert [r["planner"] for r in summary["per_planner"]] == ["lab"]
+
+
+def test_a_pose_offset_moves_every_hand_and_a_bad_protocol_is_refused(tmp_path):
+    from graspsim.errors import GraspsimError
+    from graspsim.physical.job import offset_row, run_compare
+
+    row = _row("pinch", [0.0, 0.0, 0.07], True, "box.stl")
+    assert offset_row(row, (0.0, 0.2, -0.01))["hand_pos"] == pytest.approx([0.0, 0.2, 0.06])
+    assert offset_row(row, (0.0, 0.0, 0.0)) is row
+    with pytest.raises(GraspsimError, match="unknown replay protocol 'wobble'"):
+        run_compare(tmp_path / "none.parquet", tmp_path / "out", protocol="wobble")
+
+
+def test_an_open_mesh_is_replayed_as_its_hull_only_where_the_hull_fits(tmp_path, user_objects):
+    from graspsim.physical.replay import ReplayError, build_object, hull_note
+
+    def opened(mesh):  # a hole trimesh cannot fill: every face past x = 0.02 m taken away
+        mesh = mesh.subdivide().subdivide()
+        return trimesh.Trimesh(mesh.vertices, mesh.faces[mesh.triangles_center[:, 0] < 0.02])
+
+    box = trimesh.creation.box(extents=(0.05, 0.07, 0.09))
+    opened(box).export(tmp_path / "open_box.stl")
+    model = build_object("open_box", tmp_path / "open_box.stl", 0.1)
+    note = hull_note("open_box")
+    assert note["max"] < 1e-6 and model.mass == pytest.approx(0.1)
+    assert np.allclose(sorted(model.mesh.extents), [0.05, 0.07, 0.09])  # the whole box
+    # a ring, opened: its hull fills the hole (80% of the rings' vertices far off its surface)
+    ring = trimesh.creation.torus(major_radius=0.04, minor_radius=0.01)
+    opened(ring).export(tmp_path / "open_ring.stl")
+    with pytest.raises(ReplayError, match="convex hull does not fit"):
+        build_object("open_ring", tmp_path / "open_ring.stl", 0.1)

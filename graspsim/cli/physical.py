@@ -50,14 +50,23 @@ def register(subparsers) -> None:
     compare.add_argument("--trials", type=int, default=10, help="perturbed trials per replay")
     compare.add_argument("--workers", type=int, default=None, help="worker processes")
     compare.add_argument("--seed", type=int, default=0, help="trial seed (and seed + 1)")
+    compare.add_argument("--protocol", choices=("graspa", "shake"), default="graspa",
+                         help="graspa: GRASPA's stability trajectory (graspsim's shake beside "
+                         "it); shake: graspsim's shake only")
+    compare.add_argument("--pose-offset", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                         metavar=("X", "Y", "Z"),
+                         help="metres added to every recorded hand position (world frame)")
     add_json(compare, "print compare.json's figures as one JSON object")
 
 
 COMPARE_DOC = """``graspsim physical compare TABLE --out DIR``: replay physical trials in MuJoCo.
 
 Each trial's object is built from its mesh (the user-mesh path, CoACD, cached), placed alone on
-the table at its recorded pose, the gripper put at the recorded hand pose, and graspsim's
-grasp-and-shake trials run twice (seeds S and S+1: the simulation's own noise). DIR gets
+the table at its recorded pose, the gripper put at the recorded hand pose, and its perturbed
+trials run twice (seeds S and S+1: the simulation's own noise) under --protocol: graspa (the
+default) closes, retreats, lifts and turns the object through GRASPA's four stability waypoints
+(graspsim.physical.stability), with graspsim's own shake run once beside it; shake runs
+graspsim's grasp-and-shake only. DIR gets
 compare.parquet (every trial's physical outcomes beside its simulated success rate, label,
 energies and metrics), compare.json and report.md (agreement against physical_success and, under
 "grasped", against grasped; per object, per setup, reliability, surrogate AUROCs, what could not
@@ -81,7 +90,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
             print(f"compare: {done}/{total} grasps replayed", file=sys.stderr, flush=True)
 
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
-                          seed=args.seed, progress=progress)
+                          seed=args.seed, progress=progress, protocol=args.protocol,
+                          pose_offset=args.pose_offset)
     if args.json:
         from graspsim.jsonfile import json_ready
 

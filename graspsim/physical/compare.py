@@ -101,3 +101,21 @@ def seed_agreement(first: list[dict], second: list[dict]) -> dict:
     same = sum(a == b for a, b in pairs)
     return {"n": len(pairs), "same_label": same,
             "agreement": same / len(pairs) if pairs else None}
+
+
+def stability_agreement(rows: list[dict]) -> dict:
+    """The replay's mean stability score (``sim_stability``: the share of GRASPA's rotated
+    waypoints held) against the physical ``stability``, over the rows that have both: ``n``,
+    ``mean_absolute_error``, ``spearman`` (scipy's rank correlation; None when either side is
+    constant) and ``exact`` (the share whose rounded simulated quarter equals the physical)."""
+    from scipy.stats import spearmanr
+
+    pairs = [(r["sim_stability"], r["stability"]) for r in rows
+             if r.get("sim_stability") is not None and r.get("stability") is not None]
+    if not pairs:
+        return {"n": 0, "mean_absolute_error": None, "spearman": None, "exact": None}
+    sim, phys = np.asarray(pairs, dtype=float).T
+    constant = np.ptp(sim) == 0 or np.ptp(phys) == 0
+    return {"n": len(pairs), "mean_absolute_error": float(np.abs(sim - phys).mean()),
+            "spearman": None if constant else float(spearmanr(sim, phys).statistic),
+            "exact": float(np.mean(np.round(sim * 4) == np.round(phys * 4)))}

@@ -17,11 +17,14 @@ def worst_disagreements(flat: list[dict], k: int = 12) -> list[dict]:
 
 
 def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, config,
-                         k: int = 12, size: tuple[int, int] = (240, 180)) -> dict:
+                         k: int = 12, size: tuple[int, int] = (240, 180),
+                         protocol: str = "shake") -> dict:
     """Draw :func:`worst_disagreements` into ``stem``.png/.pdf: ``{"figure": [paths] or None,
-    "trials": [ids], "failed": [why]}`` (no figure when nothing disagrees)."""
+    "trials": [ids], "failed": [why]}`` (no figure when nothing disagrees); each closed as
+    ``protocol`` ("graspa" or "shake") closes it."""
     from graspsim.assets.objects import load
     from graspsim.physical.replay import place, replay_grasp, replay_scene
+    from graspsim.physical.stability import StabilityRunner
     from graspsim.report.gallery import gallery_figure, render_tile
     from graspsim.report.render import render_grasp
     from graspsim.sim.rollout import TrialRunner
@@ -39,7 +42,9 @@ def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, c
 
         def draw(row=row):
             placed = place(load(row["object"]), row["object_pos"], row["object_quat"])
-            runner = TrialRunner(replay_scene(placed, config.scene), config)
+            scene = replay_scene(placed, config.scene)
+            runner = (StabilityRunner(scene, config) if protocol == "graspa"
+                      else TrialRunner(scene, config))
             grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"],
                                  name=row["trial_id"], hand_frame=row.get("hand_frame", "tcp"))
             return render_grasp(grasp, *size, config=config, runner=runner)

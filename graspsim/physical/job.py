@@ -26,6 +26,7 @@ from graspsim.errors import GraspsimError
 from graspsim.jsonfile import json_ready
 from graspsim.physical import compare as cmp
 from graspsim.schema import METRIC_NAMES
+from graspsim.sim.outcome import FAILURE_MODES
 
 #: Surrogates whose AUROC against the physical outcome the report gives: column, and whether a
 #: higher value means a better grasp.
@@ -41,17 +42,40 @@ SURROGATES = {"energy_contact": False, "energy_potential_quality": False,
 POSE_CASES = ("pad_in_board", "pad_in_object", "between")
 
 
-def _replay_row(row: dict, config_dict: dict, trials: int, seed: int) -> dict:
-    """One row's two replays (worker side)."""
+#: The replay protocols: GRASPA's stability trajectory (graspsim.physical.stability), which
+#: follows the physical one, and graspsim's own shake.
+PROTOCOLS = ("graspa", "shake")
+
+
+def offset_row(row: dict, pose_offset) -> dict:
+    """``row`` with its hand moved by ``pose_offset`` (3,) m in the world (the board) frame."""
+    if not any(pose_offset):
+        return row
+    return {**row, "hand_pos": [float(a) + float(b) for a, b in zip(row["hand_pos"],
+                                                                      pose_offset, strict=True)]}
+
+
+def _replay_row(row: dict, config_dict: dict, trials: int, seed: int, protocol: str = "graspa",
+                pose_offset=(0.0, 0.0, 0.0)) -> dict:
+    """One row's two replays under ``protocol`` and, for "graspa", one with graspsim's shake
+    beside them (worker side)."""
     from graspsim.assets.objects import load
     from graspsim.physical.replay import replay
+    from graspsim.physical.stability import StabilityProtocol
     from graspsim.sim import ShakeConfig
 
     config = ShakeConfig.from_dict(config_dict)
     model = load(row["object"])
-    first = replay(row, config, trials, seed, model=model)
-    second = replay(row, config, trials, seed + 1, model=model, scored=False)
+    row = offset_row(row, pose_offset)
+    stability = StabilityProtocol() if protocol == "graspa" else None
+    first = replay(row, config, trials, seed, model=model, protocol=stability)
+    second = replay(row, config, trials, seed + 1, model=model, scored=False,
+                    protocol=stability)
     first["sim_label_seed2"] = second["sim_label"]
+    if stability is not None:
+        shaken = replay(row, config, trials, seed, model=model, scored=False)
+        first["shake_success_rate"] = shaken["sim_success_rate"]
+        first["shake_label"] = shaken["sim_label"]
     return first
 
 
@@ -62,9 +86,13 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
     out["layout"] = str(out["layout"])
     result = result or {}
     for key in ("sim_success_rate", "sim_label", "sim_grasped_rate", "sim_grasped",
-                "sim_label_seed2", "table_shift"):
+                "sim_label_seed2", "sim_stability", "shake_success_rate", "shake_label",
+                "table_shift"):
         out[key] = result.get(key)
     statuses = result.get("sim_statuses") or []
+    modes = result.get("sim_failure_modes") or []
+    for mode in FAILURE_MODES:  # how the replay's failed trials failed, per mode
+        out[f"sim_{mode}"] = sum(m == mode for m in modes)
     out["sim_valid"] = sum(s in ("success", "failure") for s in statuses)
     out["sim_invalid"] = sum(s == "invalid" for s in statuses)
     out["sim_unstable"] = sum(s == "unstable" for s in statuses)
@@ -88,13 +116,21 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
 
 def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                 workers: int | None = None, seed: int = 0, config=None,
-                progress=None) -> dict:
+                progress=None, protocol: str = "graspa",
+                pose_offset=(0.0, 0.0, 0.0)) -> dict:
     """Replay every row of the physical-trial table at ``table_path`` into ``out``; returns the
-    summary (what ``compare.json`` holds)."""
-    from graspsim.physical.replay import ReplayError, build_object
+    summary (what ``compare.json`` holds). ``protocol``: one of :data:`PROTOCOLS`;
+    ``pose_offset``: (3,) m added to every recorded hand position (world frame)."""
+    from graspsim.physical.replay import ReplayError, build_object, hull_note
     from graspsim.physical.table import read_trials
     from graspsim.sim import ShakeConfig
 
+    if protocol not in PROTOCOLS:
+        raise GraspsimError(f"unknown replay protocol {protocol!r}: choose one of "
+                            f"{', '.join(PROTOCOLS)}")
+    pose_offset = tuple(float(v) for v in pose_offset)
+    if len(pose_offset) != 3:
+        raise GraspsimError(f"pose_offset must be three numbers (m), got {pose_offset!r}")
     config = config or ShakeConfig()
     rows = read_trials(table_path).to_pylist()
     if not rows:
@@ -107,6 +143,8 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
             build_object(name, first["mesh"], first["mass"])
         except ReplayError as exc:
             unbuilt[name] = str(exc)
+    hulls = {name: note for name in sorted({r["object"] for r in rows} - set(unbuilt))
+             for note in [hull_note(name)] if note}
     results: dict[str, dict] = {}
     failed: dict[str, str] = {}
     todo = [r for r in rows if r["object"] not in unbuilt]
@@ -116,8 +154,8 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     with cf.ProcessPoolExecutor(max_workers=workers,
                                 mp_context=multiprocessing.get_context("spawn"),
                                 initializer=init_worker, initargs=(os.getpid(),)) as pool:
-        futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed): r["trial_id"]
-                   for r in todo}
+        futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed, protocol,
+                               pose_offset): r["trial_id"] for r in todo}
         for k, future in enumerate(cf.as_completed(futures), 1):
             trial_id = futures[future]
             try:
@@ -134,13 +172,16 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                      or failed.get(r["trial_id"], "")),
              **{k: cases[r["trial_id"]][k] for k in POSE_CASES}} for r in rows]
     summary = summarize(flat, trials, seed, unbuilt)
+    summary["settings"].update(protocol=protocol, pose_offset=list(pose_offset))
+    summary["objects_from_hull"] = hulls
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / ".compare.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     from graspsim.physical.gallery import disagreement_gallery
 
-    gallery = disagreement_gallery(flat, rows, tmp / "gallery", config)
+    gallery = disagreement_gallery(flat, [offset_row(r, pose_offset) for r in rows],
+                                   tmp / "gallery", config, protocol=protocol)
     if gallery["figure"]:
         gallery["figure"] = [Path(p).name for p in gallery["figure"]]
     summary["gallery"] = gallery
@@ -162,6 +203,16 @@ def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str])
     summary["seed_agreement"] = cmp.seed_agreement(
         flat, [{"trial_id": r["trial_id"], "sim_label": r["sim_label_seed2"]} for r in flat])
     done = [r for r in flat if r["sim_label"] is not None]
+    if any(r.get("shake_label") is not None for r in flat):  # graspsim's shake, beside
+        summary["shake"] = cmp.agreement(
+            [{**r, "sim_label": r["shake_label"], "sim_success_rate": r["shake_success_rate"]}
+             for r in flat], "physical_success")
+    summary["stability"] = cmp.stability_agreement(flat)
+    summary["per_layout"] = [{"layout": layout, **{
+        k: v for k, v in cmp.agreement([r for r in flat if r["layout"] == layout],
+                                       "physical_success").items()
+        if k not in ("per_object", "per_planner", "reliability")}}
+        for layout in sorted({r["layout"] for r in flat})]
     summary["surrogate_auroc"] = {
         name: cmp.auroc([(1 if up else -1) * r[name] for r in done if r[name] is not None],
                         [r["physical_success"] for r in done if r[name] is not None])
@@ -257,6 +308,32 @@ def _pct(value) -> str:
     return "n/a" if value is None else f"{100 * value:.1f}%"
 
 
+def protocol_markdown(summary: dict) -> list[str]:
+    """The report's lines on the protocol: per layout, graspsim's shake beside, stability."""
+    settings = summary.get("settings", {})
+    lines = ["## Protocol and layouts", "",
+             f"Protocol `{settings.get('protocol', 'shake')}`, {settings.get('trials')} trials "
+             f"per replay, hand offset {settings.get('pose_offset', [0, 0, 0])} m.", "",
+             "| layout | grasps | replayed | accuracy | balanced | AUROC | majority |",
+             "|:---|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['layout']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])} | "
+              f"{_pct(r['balanced_accuracy'])} | {_round(r['auroc'])} | "
+              f"{_pct(r['majority_baseline'])} |" for r in summary.get("per_layout", [])]
+    lines.append("")
+    shake = summary.get("shake")
+    if shake:
+        lines += [f"graspsim's own shake, beside it: accuracy {_pct(shake['accuracy'])}, balanced "
+                  f"{_pct(shake['balanced_accuracy'])}, AUROC {_round(shake['auroc'])} over "
+                  f"{shake['n_replayed']} grasps.", ""]
+    stab = summary.get("stability") or {}
+    if stab.get("n"):
+        lines += [f"GRASPA stability score (share of the four rotated waypoints held), simulated "
+                  f"mean against physical over {stab['n']} grasps: mean absolute error "
+                  f"{_round(stab['mean_absolute_error'])}, Spearman {_round(stab['spearman'])}, "
+                  f"same quarter {_pct(stab['exact'])}.", ""]
+    return lines
+
+
 def report_markdown(summary: dict) -> str:
     """report.md: the headline figures, per object and per setup, and what was not replayed."""
     lines = ["# Simulated labels against physical outcomes", ""]
@@ -283,6 +360,7 @@ def report_markdown(summary: dict) -> str:
                   + "; ".join(f"{b['low']:.1f}-{b['high']:.1f}: {b['n']}, "
                               f"{_pct(b['physical_frequency'])}" for b in part["reliability"]),
                   ""]
+    lines += protocol_markdown(summary)
     seeds = summary["seed_agreement"]
     lines += ["## Noise and coverage", "",
               f"Two replays with other trial seeds give the same label for {seeds['same_label']} "
@@ -298,6 +376,10 @@ def report_markdown(summary: dict) -> str:
                 f"{_pct(c['simulated_rate'])} |" for c in summary.get("pose_cases", [])), "",
               *gallery_markdown(summary.get("gallery") or {}),
               *trust_markdown(summary.get("trust") or {}),
+              *(f"`{n}` was built from its convex hull (its mesh is not watertight; 90% of its "
+                f"vertices lie within {1000 * h['p90']:.1f} mm of the hull, all within "
+                f"{1000 * h['max']:.1f} mm)." for n, h in summary.get(
+                    "objects_from_hull", {}).items()), "",
               "Not replayed, by reason: " + (", ".join(
                   f"{k}: {v}" for k, v in summary["not_replayed"].items()) or "none") + ".", ""]
     return "\n".join(lines)
