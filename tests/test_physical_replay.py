@@ -77,7 +77,7 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     cases = {(c["case"], c["value"]): c["n_grasps"] for c in summary["pose_cases"]}
     assert cases[("between", True)] == 1 and cases[("between", False)] == 2  # inside: pads low
     # the default protocol is GRASPA's stability trajectory, graspsim's shake run beside it
-    assert summary["settings"]["protocol"] == "graspa"
+    assert summary["settings"]["protocol"] == "graspa" and summary["settings"]["setup"] == "none"
     assert compared["pinch"]["sim_stability"] == 1.0 and compared["miss"]["sim_stability"] == 0
     assert compared["pinch"]["shake_label"] is True and compared["miss"]["shake_label"] is False
     assert summary["shake"]["n_replayed"] == 2 and summary["shake"]["accuracy"] == 1.0

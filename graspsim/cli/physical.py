@@ -53,9 +53,21 @@ def register(subparsers) -> None:
     compare.add_argument("--protocol", choices=("graspa", "shake"), default="graspa",
                          help="graspa: GRASPA's stability trajectory (graspsim's shake beside "
                          "it); shake: graspsim's shake only")
-    compare.add_argument("--pose-offset", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    compare.add_argument("--setup", choices=("auto", "graspa-panda", "none"), default="auto",
+                         help="replay settings of a physical setup (graspsim.physical.setup): "
+                         "auto = graspa-panda for GRASPA trials (its camera-robot offset, 20 N), "
+                         "none otherwise")
+    compare.add_argument("--pose-offset", type=float, nargs=3, default=None,
                          metavar=("X", "Y", "Z"),
-                         help="metres added to every recorded hand position (world frame)")
+                         help="metres added to every recorded hand position (world frame), "
+                         "instead of the setup's")
+    compare.add_argument("--grip-force", type=float, default=None, metavar="N",
+                         help="each pad's squeeze, newtons, instead of the setup's (none: the "
+                         "gripper's 70 N)")
+    compare.add_argument("--pose-noise", type=float, default=None, metavar="M",
+                         help="per-trial hand position noise, m per axis (default [shake]'s)")
+    compare.add_argument("--angle-noise", type=float, default=None, metavar="DEG",
+                         help="per-trial hand rotation noise, deg (default [shake]'s)")
     add_json(compare, "print compare.json's figures as one JSON object")
 
 
@@ -91,7 +103,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
                           seed=args.seed, progress=progress, protocol=args.protocol,
-                          pose_offset=args.pose_offset)
+                          setup=args.setup, pose_offset=args.pose_offset,
+                          grip_force=args.grip_force,
+                          config=_noise_config(args))
     if args.json:
         from graspsim.jsonfile import json_ready
 
@@ -103,6 +117,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
           f"{summary['majority_baseline']}); seed agreement "
           f"{summary['seed_agreement']['agreement']} (report: {args.out / 'report.md'})")
     return 0
+
+
+def _noise_config(args: argparse.Namespace):
+    """ShakeConfig() with --pose-noise / --angle-noise where given."""
+    from graspsim.sim import ShakeConfig
+
+    changes = {k: v for k, v in (("pose_noise", args.pose_noise),
+                                 ("angle_noise", args.angle_noise)) if v is not None}
+    return ShakeConfig.from_dict(changes) if changes else ShakeConfig()
 
 
 def _common(parser: argparse.ArgumentParser) -> None:

@@ -56,7 +56,7 @@ def offset_row(row: dict, pose_offset) -> dict:
 
 
 def _replay_row(row: dict, config_dict: dict, trials: int, seed: int, protocol: str = "graspa",
-                pose_offset=(0.0, 0.0, 0.0)) -> dict:
+                pose_offset=(0.0, 0.0, 0.0), grip_force: float | None = None) -> dict:
     """One row's two replays under ``protocol`` and, for "graspa", one with graspsim's shake
     beside them (worker side)."""
     from graspsim.assets.objects import load
@@ -68,12 +68,14 @@ def _replay_row(row: dict, config_dict: dict, trials: int, seed: int, protocol: 
     model = load(row["object"])
     row = offset_row(row, pose_offset)
     stability = StabilityProtocol() if protocol == "graspa" else None
-    first = replay(row, config, trials, seed, model=model, protocol=stability)
+    first = replay(row, config, trials, seed, model=model, protocol=stability,
+                   grip_force=grip_force)
     second = replay(row, config, trials, seed + 1, model=model, scored=False,
-                    protocol=stability)
+                    protocol=stability, grip_force=grip_force)
     first["sim_label_seed2"] = second["sim_label"]
     if stability is not None:
-        shaken = replay(row, config, trials, seed, model=model, scored=False)
+        shaken = replay(row, config, trials, seed, model=model, scored=False,
+                        grip_force=grip_force)
         first["shake_success_rate"] = shaken["sim_success_rate"]
         first["shake_label"] = shaken["sim_label"]
     return first
@@ -116,23 +118,29 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
 
 def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                 workers: int | None = None, seed: int = 0, config=None,
-                progress=None, protocol: str = "graspa",
-                pose_offset=(0.0, 0.0, 0.0)) -> dict:
+                progress=None, protocol: str = "graspa", setup: str = "auto",
+                pose_offset=None, grip_force: float | None = None) -> dict:
     """Replay every row of the physical-trial table at ``table_path`` into ``out``; returns the
-    summary (what ``compare.json`` holds). ``protocol``: one of :data:`PROTOCOLS`;
-    ``pose_offset``: (3,) m added to every recorded hand position (world frame)."""
+    summary (what ``compare.json`` holds). ``protocol``: one of :data:`PROTOCOLS`; ``setup``: the
+    replay settings of :mod:`graspsim.physical.setup` ("auto": GRASPA's Panda for a table of
+    GRASPA trials, none otherwise); ``pose_offset`` ((3,) m added to every recorded hand
+    position, world frame) and ``grip_force`` (N per pad) override the setup's."""
     from graspsim.physical.replay import ReplayError, build_object, hull_note
+    from graspsim.physical.setup import setup_for
     from graspsim.physical.table import read_trials
     from graspsim.sim import ShakeConfig
 
     if protocol not in PROTOCOLS:
         raise GraspsimError(f"unknown replay protocol {protocol!r}: choose one of "
                             f"{', '.join(PROTOCOLS)}")
-    pose_offset = tuple(float(v) for v in pose_offset)
-    if len(pose_offset) != 3:
-        raise GraspsimError(f"pose_offset must be three numbers (m), got {pose_offset!r}")
     config = config or ShakeConfig()
     rows = read_trials(table_path).to_pylist()
+    chosen = setup_for(rows, setup)
+    pose_offset = tuple(float(v) for v in (chosen.pose_offset if pose_offset is None
+                                           else pose_offset))
+    if len(pose_offset) != 3:
+        raise GraspsimError(f"pose_offset must be three numbers (m), got {pose_offset!r}")
+    grip_force = chosen.grip_force if grip_force is None else grip_force
     if not rows:
         raise GraspsimError(f"{table_path} holds no physical trials")
     out = Path(out)
@@ -155,7 +163,7 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                                 mp_context=multiprocessing.get_context("spawn"),
                                 initializer=init_worker, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed, protocol,
-                               pose_offset): r["trial_id"] for r in todo}
+                               pose_offset, grip_force): r["trial_id"] for r in todo}
         for k, future in enumerate(cf.as_completed(futures), 1):
             trial_id = futures[future]
             try:
@@ -172,7 +180,10 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                      or failed.get(r["trial_id"], "")),
              **{k: cases[r["trial_id"]][k] for k in POSE_CASES}} for r in rows]
     summary = summarize(flat, trials, seed, unbuilt)
-    summary["settings"].update(protocol=protocol, pose_offset=list(pose_offset))
+    summary["settings"].update(protocol=protocol, setup=chosen.name,
+                               pose_offset=list(pose_offset),
+                               grip_force=grip_force, pose_noise=config.pose_noise,
+                               angle_noise=config.angle_noise)
     summary["objects_from_hull"] = hulls
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / ".compare.tmp"
@@ -312,8 +323,11 @@ def protocol_markdown(summary: dict) -> list[str]:
     """The report's lines on the protocol: per layout, graspsim's shake beside, stability."""
     settings = summary.get("settings", {})
     lines = ["## Protocol and layouts", "",
-             f"Protocol `{settings.get('protocol', 'shake')}`, {settings.get('trials')} trials "
-             f"per replay, hand offset {settings.get('pose_offset', [0, 0, 0])} m.", "",
+             f"Protocol `{settings.get('protocol', 'shake')}`, setup "
+             f"`{settings.get('setup', 'none')}`, {settings.get('trials')} trials "
+             f"per replay, hand offset {settings.get('pose_offset', [0, 0, 0])} m, gripping "
+             f"force {settings.get('grip_force') or 70} N per pad, pose noise "
+             f"{settings.get('pose_noise')} m and {settings.get('angle_noise')} deg.", "",
              "| layout | grasps | replayed | accuracy | balanced | AUROC | majority |",
              "|:---|---:|---:|---:|---:|---:|---:|"]
     lines += [f"| {r['layout']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])} | "

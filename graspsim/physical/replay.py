@@ -174,15 +174,28 @@ def place(model, object_pos, object_quat) -> PlacedObject:
     return PlacedObject(placed, world, shift, centring)
 
 
-def replay_scene(placed: PlacedObject, settings=None):
-    """A compiled shake scene of the placed object and the parallel-jaw gripper."""
+#: The parallel-jaw gripper's drive (``models/parallel_jaw``: a position servo on the pads' gap
+#: whose force limit is the squeeze of each pad).
+GRIPPER_ACTUATOR = "gripper"
+
+
+def replay_scene(placed: PlacedObject, settings=None, grip_force: float | None = None):
+    """A compiled shake scene of the placed object and the parallel-jaw gripper; ``grip_force``
+    (N per pad) replaces the gripper's force limit (its data-sheet 70 N continuous) where the
+    physical trials squeezed with another force."""
     from graspsim.assets.hands import get_hand
     from graspsim.sim.scene import SceneSettings, ShakeScene, compile_scene, compose
 
     settings = settings or SceneSettings()
     hand = get_hand(PANDA_HAND)
-    return ShakeScene(compile_scene(compose(placed.model, settings, hand)), placed.model,
-                      settings, hand)
+    model = compile_scene(compose(placed.model, settings, hand))
+    if grip_force is not None:
+        if not (np.isfinite(grip_force) and grip_force > 0):
+            raise ReplayError(f"grip_force must be a positive number of newtons, got "
+                              f"{grip_force!r}")
+        actuator = model.actuator(f"{PANDA_HAND}/{GRIPPER_ACTUATOR}").id
+        model.actuator_forcerange[actuator] = (-grip_force, grip_force)
+    return ShakeScene(model, placed.model, settings, hand)
 
 
 def replay_grasp(placed: PlacedObject, hand_pos, hand_quat, name: str = "",
@@ -209,12 +222,13 @@ NOT_LIFTED = ("never_lifted", "dropped_lift")
 
 
 def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool = True,
-           protocol=None) -> dict:
+           protocol=None, grip_force: float | None = None) -> dict:
     """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig):
     graspsim's shake, or with ``protocol`` (a
     :class:`graspsim.physical.stability.StabilityProtocol`) GRASPA's stability trajectory, whose
     result also holds ``sim_stability``, the mean over valid trials of the share of rotated
-    waypoints at which the object was still held (None without a valid trial).
+    waypoints at which the object was still held (None without a valid trial). ``grip_force``:
+    as for :func:`replay_scene`.
 
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
     "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift", "score"}``:
@@ -231,7 +245,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
 
     model = model or build_object(row["object"], row["mesh"], row["mass"])
     placed = place(model, row["object_pos"], row["object_quat"])
-    scene = replay_scene(placed, config.scene)
+    scene = replay_scene(placed, config.scene, grip_force)
     grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"], name=row["trial_id"],
                          hand_frame=row.get("hand_frame", "tcp"))
     if protocol is None:

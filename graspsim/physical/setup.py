@@ -1,0 +1,111 @@
+"""A physical setup's replay settings: how far its executed hand poses sat from the recorded ones
+and how hard its gripper squeezed, measured or fitted on its own trials.
+
+GRASPA-test's Panda (``GRASPA_PANDA``) is the one setup graspsim knows. Its two settings were
+fitted on GRASPA's layouts 0 and 1 (``experiments/graspa_calibration.py``; fit on one layout,
+scored on the other, both ways; the record is ``experiments/physical/graspa_calibration.json``),
+each chosen among values taken from evidence, never from the outcomes:
+
+- ``pose_offset``: the setup's camera-robot calibration error, (+0.5, -11.0, -10.9) mm in the
+  board frame: the mean of where the camera saw the hand minus where the arm's kinematics put
+  it, over the 48 poses of the Panda's camera-calibration tests paired with its reaching tests
+  (:func:`camera_error`). A planner's grasp is planned on what the camera sees and recorded in
+  the board frame the camera found, so the recorded grasp is the one planned; the arm then
+  executes it through the calibration, off by this error (zero was the other candidate).
+- ``grip_force``: 20 N per pad, the grasp force of the benchmark's Panda grasp server
+  (``grasp(width, velocity=0.5, force=20)``), against the Franka Hand's data-sheet 70 N
+  continuous force.
+
+The third candidate parameter, the per-trial pose noise (graspsim's 3 mm / 2 deg or the spread of
+the same camera-robot error, 7.6 mm / 2.3 deg), stays at graspsim's default: fitted on layout 1
+and on both layouts pooled it is the better one, fitted on layout 0 the spread is (by 0.03 in
+balanced accuracy).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import numpy as np
+
+from graspsim.errors import GraspsimError
+
+
+@dataclasses.dataclass(frozen=True)
+class ReplaySetup:
+    """A setup's replay settings: ``pose_offset`` (3,) m added to every recorded hand position
+    (world frame), ``grip_force`` N per pad (None: the gripper model's own 70 N)."""
+
+    name: str
+    pose_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    grip_force: float | None = None
+
+
+#: GRASPA-test's Franka Panda (module docstring).
+GRASPA_PANDA = ReplaySetup("graspa-panda", (0.000478, -0.011035, -0.010944), 20.0)
+#: No correction: the recorded poses as they are, the gripper's own force (a lab's CSV trials).
+PLAIN = ReplaySetup("none")
+SETUPS = {s.name: s for s in (GRASPA_PANDA, PLAIN)}
+
+
+def setup_for(rows: list[dict], name: str = "auto") -> ReplaySetup:
+    """The named setup, or with "auto" GRASPA_PANDA when every row comes from GRASPA (its
+    ``source`` is "graspa") and PLAIN otherwise."""
+    if name == "auto":
+        return GRASPA_PANDA if rows and all(r.get("source") == "graspa" for r in rows) \
+            else PLAIN
+    if name not in SETUPS:
+        raise GraspsimError(f"unknown replay setup {name!r}: choose auto or one of "
+                            f"{', '.join(SETUPS)}")
+    return SETUPS[name]
+
+
+def _poses(path: Path) -> dict[str, np.ndarray]:
+    """GRASPA's <ManipulationObject name=...> 4x4 transforms of one file (millimetres)."""
+    text = path.read_text()
+    out = {}
+    for m in re.finditer(r'<ManipulationObject name="([^"]+)">(.*?)</ManipulationObject>', text,
+                         re.S):
+        values = [float(v) for v in re.findall(r'c\d="([-0-9.eE+]+)"', m.group(2))]
+        out[m.group(1)] = np.array(values[:16]).reshape(4, 4)
+    return out
+
+
+def camera_error(results: str | Path) -> dict:
+    """GRASPA-test's camera-robot error: camera-seen minus kinematic hand positions (board
+    frame, m) over every camera-calibration output of the first Panda setup folder paired with
+    the reaching test of the same pose set (an output whose orientations differ from a set's by
+    over 10 deg belongs to another set; a copy of an output already paired is skipped).
+
+    Returns ``{"pairs", "n", "mean" (3,), "sd" (3,), "mean_angle_deg"}``."""
+    setups = sorted((Path(results) / "experiment_data" / "panda").glob("panda-*"))
+    if not setups:
+        raise GraspsimError(f"{results}: no experiment_data/panda/panda-* folder (GRASPA-test's "
+                            "results)")
+    setup = setups[0]
+    reached = {p.stem[-1]: _poses(p) for p in sorted((setup / "reaching_test").glob("*.xml"))}
+    diffs, angles, used, seen_before = [], [], [], set()
+    for path in sorted((setup / "camera_calibration").glob("*.xml")):
+        seen = _poses(path)
+        key = tuple(np.round(np.concatenate([m[:3, 3] for m in seen.values()]), 3))
+        if not seen or key in seen_before:
+            continue
+        seen_before.add(key)
+        for set_id, poses in reached.items():
+            common = [k for k in seen if k in poses]
+            if not common:
+                continue
+            cos = [(np.trace(seen[k][:3, :3].T @ poses[k][:3, :3]) - 1) / 2 for k in common]
+            ang = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+            if ang.mean() < 10.0:
+                diffs += [(seen[k][:3, 3] - poses[k][:3, 3]) / 1000.0 for k in common]
+                angles += list(ang)
+                used.append((path.name, f"reached_poses{set_id}.xml"))
+                break
+    if not diffs:
+        raise GraspsimError(f"{setup}: no camera-calibration output pairs with a reaching test")
+    d = np.array(diffs)
+    return {"pairs": used, "n": len(d), "mean": d.mean(0).tolist(), "sd": d.std(0).tolist(),
+            "mean_angle_deg": float(np.mean(angles))}

@@ -1,0 +1,74 @@
+"""A physical setup's replay settings: which setup a table gets, the camera-robot error read from
+hand-written calibration files, and GRASPA_PANDA's offset against GRASPA-test's own files
+(``$GRASPSIM_PHYSICAL_DIR`` or ``/work/shared/physical``; skipped where they are absent)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from graspsim.errors import GraspsimError
+from graspsim.physical.setup import GRASPA_PANDA, PLAIN, camera_error, setup_for
+
+
+def test_graspa_tables_get_the_panda_setup_and_other_tables_none():
+    assert setup_for([{"source": "graspa"}, {"source": "graspa"}]) is GRASPA_PANDA
+    assert setup_for([{"source": "graspa"}, {"source": "csv"}]) is PLAIN
+    assert setup_for([{"source": "graspa"}], "none") is PLAIN
+    with pytest.raises(GraspsimError, match="unknown replay setup 'lab'"):
+        setup_for([], "lab")
+
+
+def _scene(path: Path, poses: list[np.ndarray]) -> None:
+    objects = []
+    for i, m in enumerate(poses):
+        rows = "".join(f'<row{r + 1} ' + " ".join(f'c{j + 1}="{float(m[r, j])}"'
+                                                  for j in range(4)) + "/>" for r in range(4))
+        objects.append(f'<ManipulationObject name="Reachable_frame{i:02d}"><GlobalPose>'
+                       f'<Transform><Matrix4x4>{rows}</Matrix4x4></Transform></GlobalPose>'
+                       '</ManipulationObject>')
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text('<Scene name="Set">' + "".join(objects) + "</Scene>")
+
+
+def test_the_camera_error_pairs_each_output_with_its_pose_set(tmp_path):
+    setup = tmp_path / "experiment_data" / "panda" / "panda-test"
+    flat = np.diag([1.0, -1.0, -1.0, 1.0])  # facing down
+    turned = np.array([[0.0, 1, 0, 0], [1, 0, 0, 0], [0, 0, -1, 0], [0, 0, 0, 1]])  # 90 deg off
+    reached = []
+    for x in (0.0, 100.0, 200.0):
+        m = flat.copy()
+        m[:3, 3] = [x, 50.0, 140.0]
+        reached.append(m)
+    _scene(setup / "reaching_test" / "reached_poses1.xml", reached)
+    other = [turned.copy() for _ in reached]
+    _scene(setup / "reaching_test" / "reached_poses2.xml", other)
+    # the camera sees each pose 2 mm further along x and 10 mm lower, +-1 mm in y
+    seen = []
+    for k, m in enumerate(reached):
+        s = m.copy()
+        s[:3, 3] += [2.0, (-1.0) ** k, -10.0]
+        seen.append(s)
+    _scene(setup / "camera_calibration" / "cam_calibration_test_output.xml", seen)
+    _scene(setup / "camera_calibration" / "cam_calibration_test_output1.xml", seen)  # a copy
+    error = camera_error(tmp_path)
+    assert error["pairs"] == [("cam_calibration_test_output.xml", "reached_poses1.xml")]
+    assert error["n"] == 3
+    assert error["mean"] == pytest.approx([0.002, 1 / 3 / 1000, -0.010])
+    assert error["mean_angle_deg"] == pytest.approx(0.0, abs=1e-6)
+    with pytest.raises(GraspsimError, match="no experiment_data/panda"):
+        camera_error(tmp_path / "nothing")
+
+
+def test_the_panda_setup_offset_is_graspa_tests_own_camera_error():
+    root = Path(os.environ.get("GRASPSIM_PHYSICAL_DIR", "/work/shared/physical")) / "graspa"
+    if not (root / "results").is_dir():
+        pytest.skip(f"GRASPA's physical trials are not at {root} (set GRASPSIM_PHYSICAL_DIR)")
+    error = camera_error(root / "results")
+    assert error["n"] == 48 and len(error["pairs"]) == 3
+    assert np.allclose(error["mean"], GRASPA_PANDA.pose_offset, atol=1e-6)
+    assert error["mean_angle_deg"] == pytest.approx(2.28, abs=0.01)
+    assert float(np.sqrt(np.mean(np.square(error["sd"])))) == pytest.approx(0.0076, abs=1e-4)
