@@ -134,6 +134,12 @@ def test_trust_one_level_up_on_replayed_grasps():
     assert "## Trust one level up" in "\n".join(trust_markdown(trust))
     few = trust_section(flat[:10], n_splits=3)
     assert "10 replayed grasps" in few["skipped"] and "records" not in few
+    # grasps the hand did not close on have no energies: they are left out and counted, the
+    # features stay
+    unclosed = [{**r, "energy_contact": None, "epsilon": None} for r in flat[:8]]
+    trust = trust_section([*unclosed, *flat[8:]], n_splits=3)
+    assert trust["features"] == ["energy_contact", "epsilon"]
+    assert trust["n_rows"] == 82 and trust["n_without_features"] == 8
 
 
 def test_graspsim_trust_reads_a_comparison_leaving_out_unreplayed_grasps(tmp_path, capsys):

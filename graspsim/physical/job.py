@@ -179,16 +179,18 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                      unbuilt.get(r["object"], "") and "object does not build"
                      or failed.get(r["trial_id"], "")),
              **{k: cases[r["trial_id"]][k] for k in POSE_CASES}} for r in rows]
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".compare.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    # the replays first: should anything after them fail, they are kept in DIR/.compare.tmp
+    pq.write_table(pa.Table.from_pylist(flat), tmp / "compare.parquet")
     summary = summarize(flat, trials, seed, unbuilt)
     summary["settings"].update(protocol=protocol, setup=chosen.name,
                                pose_offset=list(pose_offset),
                                grip_force=grip_force, pose_noise=config.pose_noise,
                                angle_noise=config.angle_noise)
     summary["objects_from_hull"] = hulls
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".compare.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
     from graspsim.physical.gallery import disagreement_gallery
 
     gallery = disagreement_gallery(flat, [offset_row(r, pose_offset) for r in rows],
@@ -196,7 +198,6 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     if gallery["figure"]:
         gallery["figure"] = [Path(p).name for p in gallery["figure"]]
     summary["gallery"] = gallery
-    pq.write_table(pa.Table.from_pylist(flat), tmp / "compare.parquet")
     (tmp / "compare.json").write_text(json.dumps(json_ready(summary), indent=1) + "\n")
     (tmp / "report.md").write_text(report_markdown(summary))
     for path in sorted(tmp.iterdir()):
@@ -238,7 +239,10 @@ def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str])
             if k in ("n_replayed", "accuracy", "physical_rate", "simulated_rate")}}
         for case in POSE_CASES for value in (True, False)
         for group in [[r for r in flat if bool(r[case]) == value]] if group]
-    summary["trust"] = trust_section(flat)
+    try:
+        summary["trust"] = trust_section(flat)
+    except GraspsimError as exc:  # the comparison stands without it; say why it is missing
+        summary["trust"] = {"skipped": str(exc)}
     return summary
 
 
@@ -248,6 +252,8 @@ TRUST_TARGETS = (0.8, 0.9)
 TRUST_SPLITS = 100
 TRUST_BIN_SIZE = 10
 TRUST_MIN_ROWS = 60
+#: A feature enters the trust section when at least this share of the replayed grasps has it.
+TRUST_FEATURE_SHARE = 0.8
 
 
 def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
@@ -262,14 +268,22 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
     from graspsim.learn.dataset import grasps_from_columns
     from graspsim.learn.trust import trust_records
 
-    done = [r for r in flat if r["sim_label"] is not None]
-    truths = {bool(r["physical_success"]) for r in done}
-    if len(done) < TRUST_MIN_ROWS or len(truths) < 2:
-        return {"skipped": f"{len(done)} replayed grasps with {len(truths)} physical outcome(s):"
-                f" the splits need at least {TRUST_MIN_ROWS} and both outcomes"}
+    replayed = [r for r in flat if r["sim_label"] is not None]
+
+    def finite(r: dict, c: str) -> bool:
+        return r.get(c) is not None and math.isfinite(r[c])
+
+    # the features most replayed grasps have (a grasp the hand does not close on has no
+    # energies), then the grasps that have them all (the rest are counted, not used)
     candidates = [*(n for n in SURROGATES if n.startswith("energy_")), *METRIC_NAMES]
     features = [c for c in dict.fromkeys(candidates)
-                if all(r.get(c) is not None and math.isfinite(r[c]) for r in done)]
+                if sum(finite(r, c) for r in replayed) >= TRUST_FEATURE_SHARE * len(replayed)]
+    done = [r for r in replayed if all(finite(r, c) for c in features)]
+    truths = {bool(r["physical_success"]) for r in done}
+    if not features or len(done) < TRUST_MIN_ROWS or len(truths) < 2:
+        return {"skipped": f"{len(done)} replayed grasps with {len(features)} features and "
+                f"{len(truths)} physical outcome(s): the splits need at least {TRUST_MIN_ROWS}, "
+                "a feature and both outcomes"}
     table = pa.Table.from_pylist([{**{c: r[c] for c in features},
                                    "sim_success_rate": r["sim_success_rate"],
                                    "physical_success": float(r["physical_success"])}
@@ -279,8 +293,8 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
     records = trust_records(grasps, surrogate="sim_success_rate", threshold=0.8,
                             higher_is_success=True, targets=TRUST_TARGETS,
                             n_splits=n_splits, bin_size=TRUST_BIN_SIZE)
-    return {"features": features, "n_rows": len(done), "n_splits": n_splits,
-            "records": records}
+    return {"features": features, "n_rows": len(done), "n_without_features":
+            len(replayed) - len(done), "n_splits": n_splits, "records": records}
 
 
 def gallery_markdown(gallery: dict) -> list[str]:
@@ -301,8 +315,10 @@ def trust_markdown(trust: dict) -> list[str]:
         return [f"Trust one level up: not run ({trust.get('skipped', 'no data')}).", ""]
     lines = ["## Trust one level up: where a simulated label stands in for a physical test", "",
              f"Surrogate `sim_success_rate` >= 0.8, truth `physical_success`, {trust['n_rows']} "
-             f"replayed grasps, {trust['n_splits']} splits, leaves of {TRUST_BIN_SIZE}; guaranteed "
-             "methods: precision >= target with probability >= 0.9.", "",
+             f"replayed grasps ({trust.get('n_without_features', 0)} more lack a feature: the "
+             f"hand did not close on them), {trust['n_splits']} splits, leaves of "
+             f"{TRUST_BIN_SIZE}; guaranteed methods: precision >= target with probability "
+             ">= 0.9.", "",
              "| target | method | classifier | coverage | precision | ideal coverage |",
              "|---:|:---|:---|---:|---:|---:|"]
     lines += [f"| {r['target']} | {r['method']} | {r['classifier']} | {_round(r['coverage'])} | "
