@@ -54,6 +54,12 @@ RECORD_STATUSES: tuple[str, ...] = ("ok", "unlabelled", "unsampled", "error", "u
 #: The statuses of the records a dataset rejects (its rejected file): not ok, not untested.
 REJECTED_STATUSES: tuple[str, ...] = ("unlabelled", "unsampled", "error")
 
+#: The success rule's default threshold: a grasp holds when at least this share of its valid
+#: trials held (the thesis: 8 of 10). A dataset carries its own (its manifest's ``[shake]
+#: success_threshold``); this is the default of every signature that takes one, and of a table
+#: that carries none (a CSV).
+SUCCESS_THRESHOLD = 0.8
+
 #: Slack of the success rule: a rate a rounding error short of the threshold still holds. Rates
 #: are k/n for a few trials n, so a real shortfall (of 0.8 = 4/5, say: at least 1/(5 n)) is
 #: far larger.

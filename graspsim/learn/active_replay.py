@@ -30,6 +30,7 @@ from graspsim.learn.dataset import LabelledGrasps
 from graspsim.learn.experiment import split_thirds, surrogate_labels, truth_labels
 from graspsim.learn.kdtree import KDTreePartition
 from graspsim.learn.trust import oriented, selection_summary, surrogate_labels_of
+from graspsim.schema import SUCCESS_THRESHOLD
 
 
 def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
@@ -37,7 +38,8 @@ def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                 target: float = 0.9, delta: float = 0.1, repeats: int = 20, seed: int = 0,
                 classifier: str = "global_lr", bin_size: int = 30,
                 certify_fraction: float = 0.5, strategies=("active", "random"),
-                success_threshold: float = 0.8, prediction_cutoff: float = 0.5) -> dict:
+                success_threshold: float = SUCCESS_THRESHOLD,
+                prediction_cutoff: float = 0.5) -> dict:
     """Per (strategy, budget): the list over repeats of ``((accepted, true accepted), held
     out, spent)``; a repeat whose pool has one surrogate class is skipped (``"skipped"``)."""
     for name in strategies:

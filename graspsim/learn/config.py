@@ -18,6 +18,7 @@ from pathlib import Path
 from graspsim.errors import ConfigError, refuse_unknown_keys, whole_number
 from graspsim.learn.classifiers import CLASSIFIER_LABELS
 from graspsim.learn.filtering import UNDEFINED_PRECISION_POLICIES
+from graspsim.schema import SUCCESS_THRESHOLD
 from graspsim.tomlfile import read_toml
 
 #: The thesis' experiment (section 3.3), the defaults of :class:`ExperimentConfig`: its splits,
@@ -78,7 +79,7 @@ class ExperimentConfig:
     energy_thresholds: tuple[float, ...] = THESIS_ENERGY_THRESHOLDS
     precision_cutoffs: tuple[float | None, ...] = THESIS_CUTOFFS
     prediction_cutoff: float = 0.5
-    success_threshold: float = 0.8
+    success_threshold: float = SUCCESS_THRESHOLD
     fpr_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
     classifiers: tuple[str, ...] = tuple(CLASSIFIER_LABELS)
     undefined_precision: str = "accept"

@@ -28,7 +28,7 @@ from graspsim.learn.filtering import PrecisionFilter, accepted_leaves, leaf_prec
 from graspsim.learn.kdtree import KDTreePartition
 from graspsim.learn.metrics import confusion_counts, tpr_at_fpr
 from graspsim.learn.results import ExperimentResult
-from graspsim.schema import held
+from graspsim.schema import SUCCESS_THRESHOLD, held
 
 #: The thirds of every split, in the order of the shuffled rows.
 SPLIT_PARTS: tuple[str, ...] = ("train", "calibration", "test")
@@ -57,7 +57,8 @@ def surrogate_labels(energy: np.ndarray, threshold: float) -> np.ndarray:
     return (np.asarray(energy) < threshold).astype(np.int64)
 
 
-def truth_labels(success_rate: np.ndarray, success_threshold: float = 0.8) -> np.ndarray:
+def truth_labels(success_rate: np.ndarray,
+                 success_threshold: float = SUCCESS_THRESHOLD) -> np.ndarray:
     """Ground-truth success: ``success_rate : (n,) float`` at least the threshold -> bool."""
     return held(success_rate, success_threshold)
 

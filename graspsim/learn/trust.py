@@ -46,6 +46,7 @@ from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
 from graspsim.learn.filtering import PrecisionFilter
 from graspsim.learn.guarantee import GuaranteedPrecisionFilter, certification_probability
 from graspsim.learn.ltt import LearnThenTestFilter
+from graspsim.schema import SUCCESS_THRESHOLD
 
 METHODS = ("none", "thesis", "thesis_abstain", "guaranteed", "ltt")
 
@@ -66,7 +67,8 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                   higher_is_success: bool = False, targets: tuple[float, ...] = (0.9,),
                   delta: float = 0.1, n_splits: int = 100, seed: int = 0, bin_size: int = 30,
                   classifiers: tuple[str, ...] = ("global_gp", "global_lr", "local_lr"),
-                  success_threshold: float = 0.8, acceptance: dict | None = None) -> list[dict]:
+                  success_threshold: float = SUCCESS_THRESHOLD,
+                  acceptance: dict | None = None) -> list[dict]:
     """The records of one surrogate column (see the module docstring), for every target
     (each classifier is fitted once per split and filtered at every target).
 

@@ -32,7 +32,7 @@ from graspsim.physical.osu import (
     sensitivity_markdown,
 )
 from graspsim.physical.osu import comparison as osu_comparison
-from graspsim.schema import held
+from graspsim.schema import SUCCESS_THRESHOLD, held
 
 #: Physical anchors: the thesis lab's physical replication (OSUrobotics/
 #: automatic_barrett_grasp_replication, ``grasp_data/grasp_list.csv``: 72 BarrettHand grasps of
@@ -93,7 +93,7 @@ def _rates(rate: np.ndarray, threshold: float) -> dict:
             "zero": float(np.mean(rate == 0)), "mean": float(np.mean(rate))}
 
 
-def summarize(table, threshold: float = 0.8) -> dict:
+def summarize(table, threshold: float = SUCCESS_THRESHOLD) -> dict:
     """Fidelity numbers of a dataset table (the labelled rows of ``graspsim generate``)."""
     from graspsim.objects import load
 
@@ -169,7 +169,7 @@ def base_rate_figure(summary: dict, stem: str | Path) -> list[Path]:
 
 
 def write_fidelity(folder: Path, table, shake_config, seed: int = 0,
-                   threshold: float = 0.8, gallery_size: int = 24) -> dict:
+                   threshold: float = SUCCESS_THRESHOLD, gallery_size: int = 24) -> dict:
     """Validate the physics, summarize, draw the base rates and the gallery into ``folder``.
 
     Returns {"summary", "validation" (a ValidationReport), "figures" {name: paths},

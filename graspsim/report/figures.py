@@ -43,7 +43,7 @@ from graspsim.learn.classifiers import CLASSIFIER_LABELS
 from graspsim.learn.experiment import fit_split
 from graspsim.learn.results import mean_std
 from graspsim.report.thesis import THESIS_TABLE_A_1
-from graspsim.schema import held
+from graspsim.schema import SUCCESS_THRESHOLD, held
 
 #: Resolution of the PNGs.
 DPI = 150
@@ -111,7 +111,7 @@ def trials_per_grasp(success_rate: Sequence[float], max_trials: int = 50) -> int
 
 
 def success_rate_histogram(success_rate: Sequence[float], stem: str | Path,
-                           success_threshold: float = 0.8,
+                           success_threshold: float = SUCCESS_THRESHOLD,
                            n_trials: int | None = None) -> list[Path]:
     """Histogram of the per-grasp success rate, one bar per possible rate k / n_trials."""
     rates = np.asarray(success_rate, dtype=float)

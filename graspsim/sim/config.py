@@ -8,6 +8,7 @@ import dataclasses
 import math
 
 from graspsim.errors import ConfigError, check_field_types, refuse_unknown_keys
+from graspsim.schema import SUCCESS_THRESHOLD
 from graspsim.sim.scene import SceneSettings
 
 
@@ -83,7 +84,7 @@ class ShakeConfig:
     max_slip: float = 0.03
     max_rotation: float = 20.0
     max_object_speed: float = 20.0
-    success_threshold: float = 0.8
+    success_threshold: float = SUCCESS_THRESHOLD
     mass_scale: float = 1.0
     friction_scale: float = 1.0
     scene: SceneSettings = SceneSettings()
