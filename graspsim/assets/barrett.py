@@ -10,6 +10,12 @@ from __future__ import annotations
 
 import math
 
+from graspsim.paths import MODELS_DIR
+
+#: The hand's model folder and its MJCF (the hand alone, attachable with dm_control.mjcf).
+BARRETT_DIR = MODELS_DIR / "barrett"
+BARRETT_XML = BARRETT_DIR / "barrett.xml"
+
 #: The fingers: F1 and F2 on the spread knuckles, F3 the thumb.
 FINGERS: tuple[str, ...] = ("f1", "f2", "f3")
 

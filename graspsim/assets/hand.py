@@ -41,6 +41,8 @@ import mujoco
 import numpy as np
 
 from graspsim.assets.barrett import (  # noqa: F401  (re-exported: the hand's public face)
+    BARRETT_DIR,
+    BARRETT_XML,
     DISTAL_LIMIT,
     FINGER_CLOSE,
     FINGERS,
@@ -61,10 +63,7 @@ from graspsim.assets.mounted import (  # noqa: F401  (re-exported: the hand's pu
     WristSingularityError,
 )
 from graspsim.errors import GraspsimError
-from graspsim.paths import MODELS_DIR
 
-BARRETT_DIR: Path = MODELS_DIR / "barrett"
-BARRETT_XML: Path = BARRETT_DIR / "barrett.xml"
 SCENE_XML: Path = BARRETT_DIR / "scene.xml"
 
 SPREAD_JOINTS = ("f1_spread", "f2_spread")

@@ -18,15 +18,23 @@ letters, digits and ``_``; ``[dataset] hand`` and ``--hand`` take them (:func:`g
 from __future__ import annotations
 
 import functools
-import re
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from graspsim.assets.hand_names import (
+    BUILT_IN_HANDS,
+    DEFAULT_HAND,
+    NAME_PATTERN,
+    is_default_hand,
+)
 from graspsim.errors import GraspsimError
 from graspsim.schema import METRIC_NAMES
 
-NAME_PATTERN = re.compile(r"[a-z0-9_]+")
+__all__ = ["DEFAULT_HAND", "NAME_PATTERN", "HandSpec", "UnknownHandError", "builtin_hand_names",
+           "get_hand", "hand_names", "is_default_hand", "register_hand"]
+
 #: The thesis metrics that apply to a two-finger hand without spread: a contact triangle
 #: (equilateralness, grasp volume) needs three fingers, finger spread a spread joint.
 TWO_FINGER_METRICS = ("finger_extension", "finger_limit", "parallel_symmetry",
@@ -60,6 +68,12 @@ class HandSpec:
     hand_class : what binds the hand in a compiled model, ``hand_class(model, prefix)`` -> a
         :class:`graspsim.assets.mounted.MountedHand` (a class, or a partial of one for a user
         hand)
+    sampler : ``"module:name"`` of the hand's grasp sampler, ``sampler(runner, config)`` (a
+        TrialRunner and a SamplerConfig) -> an object with ``sample(rng, name)``
+    scorer : ``"module:name"`` of the hand's scorer, ``scorer(closed, kinematics=None)`` -> a
+        :class:`graspsim.scoring.GraspScore`
+    reference_file : the file of the hand's reference grasps in an object's folder (default
+        ``grasps_<name>.json``)
     """
 
     name: str
@@ -78,6 +92,9 @@ class HandSpec:
     preshape_range: tuple[float, float]
     spread_range: tuple[float, float]
     hand_class: Callable
+    sampler: str = "graspsim.sim.jaw_sampling:UserHandSampler"
+    scorer: str = "graspsim.scoring.two_finger:score_user_hand"
+    reference_file: str = ""
 
     def __post_init__(self):
         if not NAME_PATTERN.fullmatch(self.name):
@@ -90,6 +107,23 @@ class HandSpec:
         if unknown:
             raise GraspsimError(f"hand {self.name!r}: unknown metrics {unknown}; the thesis "
                                 f"metrics are {list(METRIC_NAMES)}")
+
+    @property
+    def reference_grasps_file(self) -> str:
+        """The file name of the hand's reference grasps in an object's folder."""
+        return self.reference_file or f"grasps_{self.name}.json"
+
+    def plugin(self, field: str):
+        """The object a ``"module:name"`` field (``sampler``, ``scorer``) names, imported."""
+        import importlib
+
+        path = getattr(self, field)
+        module, _, name = path.partition(":")
+        try:
+            return getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as exc:
+            raise GraspsimError(f"hand {self.name!r}: its {field} {path!r} cannot be imported "
+                                f"({exc}); give it as 'package.module:name'") from exc
 
     def summary(self) -> dict:
         """``{"name", "fingers", "source"}`` (``graspsim hand list --json``)."""
@@ -108,7 +142,9 @@ def _barrett() -> HandSpec:
         fingertip_sites=kinematics.FINGERTIP_SITES, pad_geoms=kinematics.LINK_GEOMS,
         virtual_contacts=kinematics.VIRTUAL_CONTACT_SITES, metrics=tuple(METRIC_NAMES),
         link_bodies=kinematics.BODIES, preshape_range=(0.0, hand.FINGER_CLOSE),
-        spread_range=hand.SPREAD_LIMIT, hand_class=hand.BarrettHand)
+        spread_range=hand.SPREAD_LIMIT, hand_class=hand.BarrettHand,
+        sampler="graspsim.sim.sampling:GraspSampler",
+        scorer="graspsim.scoring.score:score_barrett", reference_file="grasps.json")
 
 
 def _parallel_jaw() -> HandSpec:
@@ -123,7 +159,8 @@ def _parallel_jaw() -> HandSpec:
         pad_geoms=jaw.PAD_GEOMS, virtual_contacts=jaw.VIRTUAL_CONTACT_SITES,
         metrics=tuple(m for m in METRIC_NAMES if m in TWO_FINGER_METRICS),
         link_bodies=jaw.LINK_BODIES, preshape_range=jaw.TRAVEL_LIMIT, spread_range=(0.0, 0.0),
-        hand_class=jaw.ParallelJawHand)
+        hand_class=jaw.ParallelJawHand, sampler="graspsim.sim.jaw_sampling:JawSampler",
+        scorer="graspsim.scoring.two_finger:score_parallel_jaw")
 
 
 #: The metrics of a user hand: no finger joints graspsim knows the meaning of, no spread.
@@ -148,8 +185,51 @@ def _user_hand(name: str, folder: Path) -> HandSpec:
         hand_class=functools.partial(SpecHand, spec=spec))
 
 
-_BUILT_IN = {"barrett": _barrett, "parallel_jaw": _parallel_jaw}
-DEFAULT_HAND = "barrett"
+_BUILT_IN = dict(zip(BUILT_IN_HANDS, (_barrett, _parallel_jaw), strict=True))
+
+
+#: Hand plug-ins: ``"package.module:factory"`` entries, comma-separated, each ``factory()`` ->
+#: a :class:`HandSpec`. :func:`register_hand` adds to it, so the worker processes of a
+#: dataset job (which inherit the environment) know the same hands.
+PLUGINS_ENV = "GRASPSIM_HANDS"
+
+
+def register_hand(factory: str) -> HandSpec:
+    """Register a hand plug-in: ``factory`` names a function (``"package.module:name"``) that
+    returns the hand's :class:`HandSpec` (its model, sampler, scorer, reference-grasp file,
+    metrics: everything that differs by hand). Returns the spec; from then on ``get_hand``,
+    ``[dataset] hand`` and ``--hand`` take its name, in this process and in the processes it
+    starts. A name that is a built-in hand's, or another plug-in's, is refused."""
+    spec = _plugin_spec(factory)
+    others = {n: f for n, f in _plugins().items() if f != factory}
+    if spec.name in _BUILT_IN or spec.name in others:
+        owner = "a built-in hand" if spec.name in _BUILT_IN else others[spec.name]
+        raise GraspsimError(f"hand plug-in {factory!r}: the name {spec.name!r} is taken "
+                            f"({owner}); give the spec another name")
+    entries = [e for e in os.environ.get(PLUGINS_ENV, "").split(",") if e and e != factory]
+    os.environ[PLUGINS_ENV] = ",".join([*entries, factory])
+    return spec
+
+
+def _plugins() -> dict[str, str]:
+    """The registered plug-ins (:data:`PLUGINS_ENV`): hand name -> factory."""
+    return {_plugin_spec(f).name: f for f in os.environ.get(PLUGINS_ENV, "").split(",") if f}
+
+
+@functools.cache
+def _plugin_spec(factory: str) -> HandSpec:
+    import importlib
+
+    module, _, name = factory.partition(":")
+    try:
+        spec = getattr(importlib.import_module(module), name)()
+    except (ImportError, AttributeError, ValueError) as exc:
+        raise GraspsimError(f"hand plug-in {factory!r} cannot be loaded ({exc}); give it as "
+                            "'package.module:factory', a function returning a HandSpec") from exc
+    if not isinstance(spec, HandSpec):
+        raise GraspsimError(f"hand plug-in {factory!r} returned {type(spec).__name__}, not a "
+                            "HandSpec")
+    return spec
 
 
 def builtin_hand_names() -> list[str]:
@@ -158,11 +238,13 @@ def builtin_hand_names() -> list[str]:
 
 
 def hand_names() -> list[str]:
-    """The hands usable on this machine, by name: the built-in ones, then the user hands
-    (``graspsim hand add``; :func:`graspsim.assets.user_hands.user_hands_dir`)."""
+    """The hands usable on this machine, by name: the built-in ones, the registered plug-ins
+    (:func:`register_hand`), then the user hands (``graspsim hand add``;
+    :func:`graspsim.assets.user_hands.user_hands_dir`)."""
     from graspsim.assets.user_hands import user_hand_folders
 
-    return builtin_hand_names() + [n for n in user_hand_folders() if n not in _BUILT_IN]
+    known = [*builtin_hand_names(), *sorted(_plugins())]
+    return known + [n for n in user_hand_folders() if n not in known]
 
 
 def get_hand(name: str) -> HandSpec:
@@ -171,6 +253,9 @@ def get_hand(name: str) -> HandSpec:
     change."""
     if name in _BUILT_IN:
         return _builtin(name)
+    plugins = _plugins()
+    if name in plugins:
+        return _plugin_spec(plugins[name])
     from graspsim.assets.user_hands import user_hands_dir
 
     folder = user_hands_dir() / name

@@ -21,7 +21,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from graspsim.assets.barrett import FINGERS
+from graspsim.assets.barrett import BARRETT_XML, FINGERS
 from graspsim.rotations import axis_rotation, mj_quat_to_mat
 
 #: Hand bodies in chain order; each after the palm has one hinge joint.
@@ -196,6 +196,4 @@ class HandKinematics:
 
 @lru_cache(maxsize=1)
 def _default_kinematics() -> HandKinematics:
-    from graspsim.assets.hand import BARRETT_XML
-
     return HandKinematics.from_model(mujoco.MjModel.from_xml_path(str(BARRETT_XML)))

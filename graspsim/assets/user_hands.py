@@ -39,6 +39,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from graspsim.assets.hand_names import BUILT_IN_HANDS, NAME_PATTERN
 from graspsim.assets.mounted import WRIST_JOINTS, MountedHand
 from graspsim.errors import ConfigError, GraspsimError, refuse_unknown_keys
 from graspsim.rotations import mj_mat_to_quat
@@ -233,8 +234,6 @@ def _virtual_contacts(wrapper: mujoco.MjSpec, pads) -> list[str]:
 def add_hand(xml_path: str | Path, spec_path: str | Path, hands_dir: Path | None = None) -> Path:
     """Check a user hand, put it on the wrist and write its folder (module docstring); returns
     the folder. UserHandError names what to fix; nothing is written then."""
-    from graspsim.assets.hands import NAME_PATTERN, builtin_hand_names
-
     xml_path, data = Path(xml_path), read_spec(spec_path)
     if not xml_path.is_file():
         raise UserHandError(f"{xml_path}: no such MJCF file")
@@ -250,7 +249,7 @@ def add_hand(xml_path: str | Path, spec_path: str | Path, hands_dir: Path | None
     if not NAME_PATTERN.fullmatch(name):
         raise UserHandError(f"hand name {name!r}: use lower-case letters, digits and _ (spec "
                             "key name)")
-    if name in builtin_hand_names():
+    if name in BUILT_IN_HANDS:
         raise UserHandError(f"hand name {name!r} is a built-in hand's: choose another (spec key "
                             "name)")
     folder = (hands_dir or user_hands_dir()) / name

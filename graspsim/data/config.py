@@ -31,6 +31,7 @@ import json
 import numbers
 from pathlib import Path
 
+from graspsim.assets.hand_names import DEFAULT_HAND, is_default_hand
 from graspsim.errors import ConfigError, check_kind, refuse_unknown_keys, whole_number
 from graspsim.sim.config import SamplerConfig, ShakeConfig
 from graspsim.sim.scene import SceneSettings
@@ -58,7 +59,7 @@ class DatasetSettings:
     grasps_per_object: int = 58
     trials: int = 10
     seed: int = 0
-    hand: str = "barrett"
+    hand: str = DEFAULT_HAND
 
     def __post_init__(self):
         where = "[dataset]"
@@ -193,8 +194,8 @@ class GenerateConfig:
         """JSON-ready, every default filled in (the manifest's ``config``). ``plan`` appears
         only when it is enabled, so a config that shakes every grasp keeps its hash."""
         dataset = {**dataclasses.asdict(self.dataset), "objects": list(self.dataset.objects)}
-        if dataset["hand"] == "barrett":
-            del dataset["hand"]  # the default: configs written before hands keep their hash
+        if is_default_hand(dataset["hand"]):
+            del dataset["hand"]  # configs written before there were other hands keep their hash
         out = {
             "dataset": dataset,
             "sampler": self.sampler.to_dict(),

@@ -44,8 +44,8 @@ import pyarrow as pa
 import pyarrow.ipc as pa_ipc
 import pyarrow.parquet as pq
 
+import graspsim.data.provenance as provenance
 from graspsim import environment
-from graspsim.data import provenance
 from graspsim.data.config import GenerateConfig
 from graspsim.data.jobs import make_tasks, object_key
 from graspsim.data.record import schema

@@ -36,6 +36,7 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
+from graspsim.assets.hand_names import DEFAULT_HAND
 from graspsim.data.config import GenerateConfig
 from graspsim.data.provenance import ProvenanceError, check_task
 from graspsim.errors import GraspsimError
@@ -79,7 +80,7 @@ class Task:
     untested: dict | None = dataclasses.field(default=None, compare=False)
     role: str = ""
     batch: int = -1
-    hand: str = "barrett"
+    hand: str = DEFAULT_HAND
     #: (object digest, hand digest) of the job's files; the worker refuses the task when its
     #: own differ (:func:`graspsim.data.provenance.check_task`); None: not checked.
     expected: tuple[str, str] | None = dataclasses.field(default=None, compare=False)

@@ -39,6 +39,7 @@ import math
 import pyarrow as pa
 
 from graspsim.assets.barrett import FINGERS
+from graspsim.assets.hand_names import DEFAULT_HAND
 from graspsim.schema import (
     ENERGY_COLUMNS,
     METRIC_NAMES,
@@ -279,13 +280,13 @@ def _shake_fields(result) -> dict:
     return out
 
 
-def _scores_status(scores: dict, status: str, hand: str = "barrett") -> tuple[str, str]:
+def _scores_status(scores: dict, status: str, hand: str = DEFAULT_HAND) -> tuple[str, str]:
     """``status`` with no reason, or error when a metric of the hand or an energy is not finite
     (the learner's columns must be finite in every labelled row; a metric that does not apply
     to the hand, HandSpec.metrics, is missing by design)."""
     from graspsim.assets.hands import get_hand
 
-    metrics = METRIC_NAMES if hand == "barrett" else get_hand(hand).metrics
+    metrics = get_hand(hand).metrics
     missing = [name for name in (*metrics, *ENERGY_COLUMNS) if scores[name] is None]
     return ("error", f"scoring: non-finite values in {missing}") if missing else (status, "")
 
@@ -319,15 +320,14 @@ def untested_record(task, sampled, scored, runner, timings: dict) -> dict:
             **_timings(timings)}
 
 
-def record_grasp(record: dict, hand: str = "barrett"):
+def record_grasp(record: dict, hand: str = DEFAULT_HAND):
     """The :class:`graspsim.sim.Grasp` a record of a ``hand`` dataset (its config's
     ``[dataset] hand``) stores, restored bit for bit (:meth:`Grasp.restored`), so its trials
     can be run again exactly."""
     from graspsim.sim.grasp import Grasp
 
-    preshape = [record[f"preshape_{f}"] for f in FINGERS]
-    if hand != "barrett":  # fewer fingers: the missing columns are null
-        preshape = [v for v in preshape if v is not None]
+    # a hand with fewer fingers than the record's columns leaves the others null
+    preshape = [v for f in FINGERS if (v := record[f"preshape_{f}"]) is not None]
     return Grasp.restored(record["object"], [record[f"position_{a}"] for a in "xyz"],
                           [record[f"quaternion_{a}"] for a in "wxyz"], record["spread"],
                           preshape, name=record["grasp_id"], hand=hand)
@@ -369,12 +369,10 @@ def error_record(task, stage: str, exc: BaseException, timings: dict, sampled=No
 # -- checking tables -----------------------------------------------------------------------------
 
 
-def hand_null_columns(hand: str = "barrett") -> frozenset[str]:
+def hand_null_columns(hand: str = DEFAULT_HAND) -> frozenset[str]:
     """Columns a labelled row of a ``hand`` dataset leaves null by design: the metrics that do
     not apply to the hand, the pre-shape and closed-joint columns of fingers or distal joints it
     does not have (none for the Barrett)."""
-    if hand == "barrett":
-        return frozenset()
     from graspsim.assets.hands import get_hand
 
     spec = get_hand(hand)
@@ -388,7 +386,7 @@ def hand_null_columns(hand: str = "barrett") -> frozenset[str]:
     return frozenset(out)
 
 
-def check_table(table: pa.Table, hand: str = "barrett") -> list[str]:
+def check_table(table: pa.Table, hand: str = DEFAULT_HAND) -> list[str]:
     """Problems with a dataset table: wrong columns or types, incomplete "ok" records, per-trial
     lists of the wrong length. [] when everything is complete and within the schema."""
     problems = []

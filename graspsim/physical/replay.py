@@ -225,10 +225,11 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
            protocol=None, grip_force: float | None = None) -> dict:
     """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig):
     graspsim's shake, or with ``protocol`` (a
-    :class:`graspsim.physical.stability.StabilityProtocol`) GRASPA's stability trajectory, whose
-    result also holds ``sim_stability``, the mean over valid trials of the share of rotated
-    waypoints at which the object was still held (None without a valid trial). ``grip_force``:
-    as for :func:`replay_scene`.
+    :class:`graspsim.physical.stability.StabilityProtocol`, or anything whose
+    ``runner(scene, config)`` gives a runner with a ``stability(outcome)`` score) GRASPA's
+    stability trajectory, whose result also holds ``sim_stability``, the mean over valid trials
+    of the share of rotated waypoints at which the object was still held (None without a valid
+    trial). ``grip_force``: as for :func:`replay_scene`.
 
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
     "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift", "score"}``:
@@ -248,12 +249,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     scene = replay_scene(placed, config.scene, grip_force)
     grasp = replay_grasp(placed, row["hand_pos"], row["hand_quat"], name=row["trial_id"],
                          hand_frame=row.get("hand_frame", "tcp"))
-    if protocol is None:
-        runner = TrialRunner(scene, config)
-    else:
-        from graspsim.physical.stability import StabilityRunner
-
-        runner = StabilityRunner(scene, config, protocol)
+    runner = TrialRunner(scene, config) if protocol is None else protocol.runner(scene, config)
     result = runner.shake(grasp, trials, seed, with_closed=scored)
     valid = [o for o in result.trials if o.valid]
     lifted = [o.status == "success" or o.failure_mode not in NOT_LIFTED for o in valid]

@@ -74,6 +74,10 @@ class StabilityProtocol:
         """Seconds of a rest-to-rest half-cosine move of ``distance`` peaking at ``speed``."""
         return math.pi * abs(distance) / (2.0 * speed)
 
+    def runner(self, scene, config) -> StabilityRunner:
+        """The runner of this protocol's trials on ``scene`` under ``config`` (a ShakeConfig)."""
+        return StabilityRunner(scene, config, self)
+
     def rotations(self) -> list[tuple[str, float, float, int | None]]:
         """The rotation moves in order: (axis, from deg, to deg, waypoint index reached or
         None for a return to the centre)."""

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspsim.assets.hand_names import DEFAULT_HAND
 from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES, SURROGATE_COLUMN
 
 #: Grasps whose pictures are inlined in the page; more are loaded on demand.
@@ -47,7 +48,7 @@ def dataset_hand(root: Path) -> str:
     """The hand a dataset was generated with (its manifest's config; the Barrett by default)."""
     from graspsim.data import read_manifest
 
-    return read_manifest(root)["config"]["dataset"].get("hand", "barrett")
+    return read_manifest(root)["config"]["dataset"].get("hand", DEFAULT_HAND)
 
 
 def labelled_rows(root: str | Path) -> list[dict]:

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from pathlib import Path
 
 import mujoco
@@ -188,18 +189,28 @@ def fingertip_points(closed, kin: HandKinematics) -> np.ndarray:
 
 
 def score_closed(closed, kinematics: HandKinematics | None = None) -> GraspScore:
-    """Energies, epsilon, volume and the eleven metrics of a ClosedGrasp (see module docstring);
-    a parallel-jaw grasp is scored by :mod:`graspsim.scoring.two_finger`."""
+    """Energies, epsilon, volume and the metrics of a ClosedGrasp, by its hand's scorer
+    (:attr:`graspsim.assets.hands.HandSpec.scorer`: :func:`score_barrett` for the Barrett,
+    :mod:`graspsim.scoring.two_finger` for the parallel-jaw gripper and user hands)."""
+    from graspsim.assets.hands import get_hand
+
+    spec = get_hand(closed.grasp.hand)
+    scored = spec.plugin("scorer")(closed, kinematics)
+    def number(v) -> bool:
+        return v is not None and bool(np.isfinite(v))
+
+    if any(number(v) and m not in spec.metrics for m, v in scored.metrics.items()):
+        # a metric the hand's spec does not name is missing for it (NaN), never a number
+        scored = dataclasses.replace(scored, metrics={
+            m: (v if m in spec.metrics or not number(v) else math.nan)
+            for m, v in scored.metrics.items()})
+    return scored
+
+
+def score_barrett(closed, kinematics: HandKinematics | None = None) -> GraspScore:
+    """Energies, epsilon, volume and the eleven metrics of a Barrett ClosedGrasp (see module
+    docstring); ``kinematics`` the hand's (default: the Barrett's)."""
     from graspsim.assets.objects import load
-
-    if closed.grasp.hand == "parallel_jaw":
-        from graspsim.scoring.two_finger import score_parallel_jaw
-
-        return score_parallel_jaw(closed)
-    if closed.grasp.hand != "barrett":
-        from graspsim.scoring.two_finger import score_user_hand
-
-        return score_user_hand(closed)
 
     obj = load(closed.object)
     kin = kinematics or HandKinematics.default()

@@ -137,9 +137,10 @@ def _user_hand(name: str):
     return _cached((name, stamp), build)
 
 
-def score_parallel_jaw(closed):
+def score_parallel_jaw(closed, kinematics=None):
     """Energies, epsilon, volume and the applicable metrics of a parallel-jaw ClosedGrasp
-    (a :class:`graspsim.scoring.score.GraspScore`; see the module docstring)."""
+    (a :class:`graspsim.scoring.score.GraspScore`; see the module docstring); ``kinematics``
+    is the Barrett scorer's and unused here."""
     from graspsim.assets.parallel_jaw import TRAVEL_LIMIT
 
     travel = np.asarray(closed.proximal, dtype=float)
@@ -151,7 +152,7 @@ def score_parallel_jaw(closed):
                   ("f1", "f2"), joints)
 
 
-def score_user_hand(closed):
+def score_user_hand(closed, kinematics=None):
     """The same for a user hand (``graspsim hand add``): its own model posed with the closed
     grasp's joint positions; no finger-joint metrics (finger extension and limit missing)."""
     from graspsim.scoring.batch import ScoringError

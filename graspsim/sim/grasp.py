@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from graspsim.assets.barrett import FINGER_CLOSE, SPREAD_LIMIT
+from graspsim.assets.hand_names import DEFAULT_HAND, is_default_hand
 from graspsim.errors import GraspsimError, refuse_unknown_keys
 from graspsim.rotations import mat_to_quat, quat_to_mat
 
@@ -69,7 +71,7 @@ class Grasp:
     name: str = ""
     description: str = ""
     expect: str | None = None
-    hand: str = "barrett"
+    hand: str = DEFAULT_HAND
 
     def __post_init__(self):
         if not isinstance(self.object, str) or not self.object:
@@ -84,21 +86,14 @@ class Grasp:
                 "quaternion (w, x, y, z), e.g. [1, 0, 0, 0] for the object's own axes")
         set_(self, "quaternion", tuple(float(v) for v in quat / norm))
         spread = _vector([self.spread], 1, "spread")[0]
-        if self.hand == "barrett":
-            if not SPREAD_RANGE[0] <= spread <= SPREAD_RANGE[1]:
-                raise GraspError(f"grasp spread {spread} rad is outside 0..pi")
-            preshape = _vector(self.preshape, 3, "preshape")
-            if not all(PRESHAPE_RANGE[0] <= v <= PRESHAPE_RANGE[1] for v in preshape):
-                raise GraspError(f"grasp preshape {list(preshape)} must lie in 0..2.5 rad per "
-                                 "finger")
-        else:
-            spread, preshape = self._check_other_hand(spread)
+        spread, preshape = self._check_hand(spread)
         set_(self, "spread", spread)
         set_(self, "preshape", preshape)
         if self.expect is not None and self.expect not in EXPECTATIONS:
             raise GraspError(f"grasp expect must be 'hold', 'fail' or absent, got {self.expect!r}")
 
-    def _check_other_hand(self, spread: float) -> tuple[float, tuple[float, ...]]:
+    def _check_hand(self, spread: float) -> tuple[float, tuple[float, ...]]:
+        """The spread and pre-shape checked against the grasp's hand's ranges (its spec)."""
         from graspsim.assets.hands import UnknownHandError, get_hand
 
         try:
@@ -107,7 +102,8 @@ class Grasp:
             raise GraspError(f"grasp hand: {exc}") from exc
         low, high = spec.spread_range
         if not low <= spread <= high:
-            raise GraspError(f"grasp spread {spread} rad is outside {low}..{high} for hand "
+            span = f"{low:g}..{'pi' if high == math.pi else f'{high:g}'}"
+            raise GraspError(f"grasp spread {spread} rad is outside {span} for hand "
                              f"{spec.name!r}" + (" (it has no spread: give 0)" if high == low
                                                  else ""))
         preshape = _vector(self.preshape, len(spec.fingers), "preshape")
@@ -133,7 +129,7 @@ class Grasp:
 
     @classmethod
     def restored(cls, object_name: str, position, quaternion, spread: float, preshape,
-                 name: str = "", hand: str = "barrett") -> Grasp:
+                 name: str = "", hand: str = DEFAULT_HAND) -> Grasp:
         """A grasp as a dataset record stores it, its quaternion kept bit for bit.
 
         The record's quaternion was normalised when the grasp was made; normalising it again
@@ -149,12 +145,12 @@ class Grasp:
         return grasp
 
     def to_dict(self) -> dict:
-        """The grasp's JSON object (the module docstring's; ``hand`` only when not the
-        Barrett)."""
+        """The grasp's JSON object (the module docstring's; ``hand`` only when not the default
+        hand, :func:`graspsim.assets.hands.is_default_hand`)."""
         out = dataclasses.asdict(self)
         out["position"], out["quaternion"] = list(self.position), list(self.quaternion)
         out["preshape"] = list(self.preshape)
-        if self.hand == "barrett":  # the default: Barrett grasps' JSON and rows stay as they were
+        if is_default_hand(self.hand):  # its grasps' JSON and rows stay as they were
             del out["hand"]
         return out
 
@@ -212,22 +208,27 @@ def check_grasp(grasp: Grasp):
     return model
 
 
-def reference_grasps(object_name: str, hand: str = "barrett") -> list[Grasp]:
-    """The reference grasps shipped in ``objects/<name>/grasps.json`` (the Barrett's) or, for
-    another hand, ``objects/<name>/grasps_<hand>.json``."""
+def reference_grasps(object_name: str, hand: str = DEFAULT_HAND) -> list[Grasp]:
+    """The reference grasps of ``hand`` shipped in the object's folder (its spec's
+    ``reference_grasps_file``: ``objects/<name>/grasps.json`` for the Barrett,
+    ``grasps_<hand>.json`` for another hand)."""
+    from graspsim.assets.hands import UnknownHandError, get_hand
     from graspsim.assets.objects import load
 
-    folder = load(object_name).folder
-    path = folder / ("grasps.json" if hand == "barrett" else f"grasps_{hand}.json")
+    try:
+        file = get_hand(hand).reference_grasps_file
+    except UnknownHandError:  # said below as the file it would be: the hand has none here
+        file = f"grasps_{hand}.json"
+    path = load(object_name).folder / file
     if not path.is_file():
         raise GraspError(f"{object_name} has no reference grasps for hand {hand!r} ({path} is "
                          "missing)")
     data = json.loads(path.read_text())
-    extra = {} if hand == "barrett" else {"hand": hand}
+    extra = {} if is_default_hand(hand) else {"hand": hand}
     return [Grasp.from_dict({"object": object_name, **g, **extra}) for g in data["grasps"]]
 
 
-def reference_grasp(object_name: str, name: str, hand: str = "barrett") -> Grasp:
+def reference_grasp(object_name: str, name: str, hand: str = DEFAULT_HAND) -> Grasp:
     """One reference grasp by name (of ``hand``); the error lists the names there are."""
     grasps = reference_grasps(object_name, hand)
     for g in grasps:

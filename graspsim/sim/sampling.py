@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from graspsim.assets.hand import FINGERS, PROXIMAL_LIMIT
-from graspsim.assets.hands import DEFAULT_HAND
+from graspsim.assets.hand_names import is_default_hand
 from graspsim.errors import GraspsimError
 from graspsim.sim import plausible
 from graspsim.sim.closed import ClosedGrasp
@@ -353,20 +353,14 @@ def sample_grasp(sampler, rng: np.random.Generator, name: str = "") -> SampledGr
         sampled = close_candidate(sampler, grasp, attempt)
         if sampled is not None:
             return sampled
-    which = "" if hand == DEFAULT_HAND else f"{hand} "
+    which = "" if is_default_hand(hand) else f"{hand} "
     raise SamplingError(
         f"no acceptable {which}grasp of {obj.name} in {sampler.config.max_attempts} candidates: "
         "raise [sampler] max_attempts or widen the elevations and offsets")
 
 
 def grasp_sampler(runner: TrialRunner, config: SamplerConfig | None = None):
-    """The sampler of the runner's hand: :class:`GraspSampler` for the Barrett,
-    :class:`graspsim.sim.jaw_sampling.JawSampler` for the parallel-jaw gripper,
-    :class:`graspsim.sim.jaw_sampling.UserHandSampler` for a user hand."""
-    hand = runner.scene.hand_spec.name
-    if hand == "barrett":
-        return GraspSampler(runner, config)
-    from graspsim.sim.jaw_sampling import JawSampler, UserHandSampler
-
-    return JawSampler(runner, config) if hand == "parallel_jaw" else \
-        UserHandSampler(runner, config)
+    """The sampler of the runner's hand, as its spec names it (``HandSpec.sampler``:
+    :class:`GraspSampler` for the Barrett, :class:`graspsim.sim.jaw_sampling.JawSampler` for the
+    parallel-jaw gripper, :class:`graspsim.sim.jaw_sampling.UserHandSampler` for a user hand)."""
+    return runner.scene.hand_spec.plugin("sampler")(runner, config)
