@@ -1,6 +1,7 @@
 # graspsim: two entry points, both usable on a fresh machine.
 #   make run   create .venv if missing, install graspsim, run the main job
 #   make test  create .venv if missing, install graspsim, run the test suite
+#   make docs  build the documentation into site/ (strict)
 # The install is the lock's: requirements.lock holds the exact versions (with hashes) of every
 # package the tests and `make run` were verified with; pyproject.toml keeps ranges for people who
 # use graspsim as a library. `make lock` refreshes the lock and says which pinned outputs moved.
@@ -18,7 +19,7 @@ LOCK_ARGS  ?= --upgrade
 # Offscreen rendering without a display (figures, graspsim render): Mesa's EGL, no GPU needed.
 export MUJOCO_GL ?= egl
 
-.PHONY: run test install lock pin lint clean
+.PHONY: run test install lock pin lint docs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -59,5 +60,10 @@ pin: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check graspsim tests experiments
 
+# The documentation (docs/, mkdocs.yml) into site/: offline and strict, so a broken link, a page
+# missing from the navigation or an API reference that does not resolve fails the build.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 clean:
-	rm -rf $(VENV) $(LOCK_VENV) .pytest_cache
+	rm -rf $(VENV) $(LOCK_VENV) .pytest_cache site
