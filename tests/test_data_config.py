@@ -93,3 +93,23 @@ def test_tasks_and_seeds_depend_on_the_object_name_not_its_place():
     # the key is a fixed function of the name: sha256("soda_can")[:4], big-endian
     assert object_key("soda_can") == int.from_bytes(
         hashlib.sha256(b"soda_can").digest()[:4], "big")
+
+
+def test_constructors_store_and_the_registries_are_checked_by_the_readers(tmp_path):
+    from graspsim.data import DatasetSettings, generate
+
+    # the dataclass holds what it is given (no disk, no registry); its value checks stay
+    settings = DatasetSettings(name="x", objects=("no_such_object",), hand="no_such_hand")
+    assert settings.objects == ("no_such_object",)
+    with pytest.raises(ConfigError, match="names repeat"):
+        DatasetSettings(name="x", objects=("soda_can", "soda_can"))
+    # the readers check the names against the object library and the hands, with the fix
+    with pytest.raises(ConfigError, match=r"unknown object\(s\) \['no_such_object'\]"):
+        GenerateConfig.from_dict({"dataset": {"name": "x", "objects": ["no_such_object"]}})
+    with pytest.raises(ConfigError, match="\\[dataset\\] hand: unknown hand 'no_such_hand'"):
+        GenerateConfig(settings.__class__(name="x", objects=("soda_can",),
+                                          hand="no_such_hand")).check_known()
+    # and so does generate, for a config built in code, before anything is written
+    with pytest.raises(ConfigError, match="unknown object"):
+        generate(GenerateConfig(settings), tmp_path / "out", workers=1)
+    assert not (tmp_path / "out").exists()

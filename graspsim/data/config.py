@@ -72,21 +72,26 @@ class DatasetSettings:
                               f"{objects!r}")
         if len(set(objects)) != len(objects):
             raise ConfigError(f"{where} objects: names repeat in {list(objects)}")
-        from graspsim.objects import builtin_names, user_names
-
-        known = builtin_names() + [n for n in user_names() if n not in builtin_names()]
-        unknown = [o for o in objects if o not in known]
-        if unknown:
-            raise ConfigError(f"{where} objects: unknown object(s) {unknown}; known objects are "
-                              f"{known} (build your own with 'graspsim objects build')")
         object.__setattr__(self, "objects", tuple(objects))
         for key in ("grasps_per_object", "trials"):
             whole_number(f"{where} {key}", getattr(self, key), 1)
         whole_number(f"{where} seed", self.seed, 0)
-        from graspsim.assets.hands import UnknownHandError, get_hand
-
         if not isinstance(self.hand, str):
             raise ConfigError(f"{where} hand: expected a hand name, got {self.hand!r}")
+
+    def check_known(self) -> None:
+        """The objects and the hand against the registries (the object library, the hands):
+        ConfigError naming the unknown ones and the known ones. The constructor checks values
+        only; :func:`load_config`, :meth:`GenerateConfig.from_dict` and ``generate`` call this."""
+        where = "[dataset]"
+        from graspsim.assets.hands import UnknownHandError, get_hand
+        from graspsim.objects import builtin_names, user_names
+
+        known = builtin_names() + [n for n in user_names() if n not in builtin_names()]
+        unknown = [o for o in self.objects if o not in known]
+        if unknown:
+            raise ConfigError(f"{where} objects: unknown object(s) {unknown}; known objects are "
+                              f"{known} (build your own with 'graspsim objects build')")
         try:
             get_hand(self.hand)
         except UnknownHandError as exc:
@@ -142,8 +147,14 @@ class PlanSettings:
         if self.higher_is_success is not None and not isinstance(self.higher_is_success, bool):
             raise ConfigError(f"{where} higher_is_success: expected true or false, got "
                               f"{self.higher_is_success!r}")
+
+    def check_known(self) -> None:
+        """The strategy, classifier and surrogate against learn's registries (only for an
+        enabled plan: the default loads no scikit-learn); ConfigError with the known names. The
+        constructor checks values only; :meth:`GenerateConfig.check_known` calls this."""
+        where = "[plan]"
         if not self.enabled:
-            return  # the default: nothing below is used (nor loads scikit-learn)
+            return
         from graspsim.learn.active import STRATEGIES
         from graspsim.learn.classifiers import CLASSIFIER_LABELS
         from graspsim.learn.surrogates import SURROGATES
@@ -218,11 +229,20 @@ class GenerateConfig:
 
     def replace_dataset(self, **changes) -> GenerateConfig:
         """A copy with some [dataset] settings changed (checked again)."""
-        return dataclasses.replace(self, dataset=dataclasses.replace(self.dataset, **changes))
+        return dataclasses.replace(self, dataset=dataclasses.replace(self.dataset, **changes)) \
+            .check_known()
 
     def replace_plan(self, **changes) -> GenerateConfig:
         """A copy with some [plan] settings changed (checked again)."""
-        return dataclasses.replace(self, plan=dataclasses.replace(self.plan, **changes))
+        return dataclasses.replace(self, plan=dataclasses.replace(self.plan, **changes)) \
+            .check_known()
+
+    def check_known(self) -> GenerateConfig:
+        """Check every name against its registry (:meth:`DatasetSettings.check_known`,
+        :meth:`PlanSettings.check_known`); returns the config, ConfigError with the fix."""
+        self.dataset.check_known()
+        self.plan.check_known()
+        return self
 
     @classmethod
     def from_dict(cls, document: dict, where: str = "config") -> GenerateConfig:
@@ -279,7 +299,7 @@ class GenerateConfig:
         plan_table = dict(tables["plan"])
         _known_keys("[plan]", PlanSettings, plan_table)
         _check_types("[plan]", PlanSettings, plan_table)
-        return cls(dataset, sampler, shake, PlanSettings(**plan_table))
+        return cls(dataset, sampler, shake, PlanSettings(**plan_table)).check_known()
 
 
 def load_config(path: str | Path) -> GenerateConfig:

@@ -62,6 +62,7 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
     shaken (:mod:`graspsim.data.planned`); ``new`` then counts the grasps scored by this run.
     """
     start = time.perf_counter()
+    config.check_known()  # a config built in code: its names against the registries first
     planned = config.plan.enabled
     with DatasetStore.open(out, config, overwrite=overwrite,
                            config_source=config_source) as store:

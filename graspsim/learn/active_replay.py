@@ -27,7 +27,12 @@ from graspsim.jsonfile import json_ready
 from graspsim.learn.active import STRATEGIES, TestPlanner
 from graspsim.learn.classifiers import make_classifier
 from graspsim.learn.dataset import LabelledGrasps
-from graspsim.learn.experiment import split_thirds, surrogate_labels, truth_labels
+from graspsim.learn.experiment import (
+    agreed_threshold,
+    split_thirds,
+    surrogate_labels,
+    truth_labels,
+)
 from graspsim.learn.kdtree import KDTreePartition
 from graspsim.learn.trust import oriented, selection_summary, surrogate_labels_of
 from graspsim.schema import SUCCESS_THRESHOLD
@@ -39,9 +44,12 @@ def replay_runs(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                 classifier: str = "global_lr", bin_size: int = 30,
                 certify_fraction: float = 0.5, strategies=("active", "random"),
                 success_threshold: float = SUCCESS_THRESHOLD,
-                prediction_cutoff: float = 0.5) -> dict:
+                prediction_cutoff: float = 0.5, threshold_override: bool = False) -> dict:
     """Per (strategy, budget): the list over repeats of ``((accepted, true accepted), held
-    out, spent)``; a repeat whose pool has one surrogate class is skipped (``"skipped"``)."""
+    out, spent)``; a repeat whose pool has one surrogate class is skipped (``"skipped"``). The
+    truth is the table's own success threshold where it carries one
+    (:func:`graspsim.learn.experiment.agreed_threshold`)."""
+    success_threshold = agreed_threshold(grasps, success_threshold, threshold_override)
     for name in strategies:
         if name not in STRATEGIES:
             raise ValueError(f"unknown strategy {name!r}; choose from {list(STRATEGIES)}")

@@ -71,6 +71,10 @@ class ExperimentConfig:
         Setting of the thesis-form tables; None picks the grid value closest to the thesis' 30.
     drop_nonfinite : bool
         Leave out rows with non-finite values instead of refusing the table.
+    threshold_override : bool
+        Learn at ``success_threshold`` even where the dataset was labelled at another one (its
+        manifest's); without it the dataset's own threshold is the truth (see
+        :func:`graspsim.learn.experiment.agreed_threshold`).
     """
 
     n_splits: int = THESIS_N_SPLITS
@@ -89,6 +93,7 @@ class ExperimentConfig:
     table_bin_size: int | None = None
     table_energy_threshold: float | None = None
     drop_nonfinite: bool = field(default=False)
+    threshold_override: bool = False
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -129,10 +134,9 @@ class ExperimentConfig:
         put(self, "n_jobs", whole_number("n_jobs", self.n_jobs, minimum=-1))
         if self.n_jobs == 0:
             raise ConfigError("n_jobs: 0 workers is not possible; use a positive number or -1")
-        if not isinstance(self.drop_nonfinite, bool):
-            raise ConfigError(
-                f"drop_nonfinite: expected true or false, got {self.drop_nonfinite!r}"
-            )
+        for flag in ("drop_nonfinite", "threshold_override"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ConfigError(f"{flag}: expected true or false, got {getattr(self, flag)!r}")
         put(self, "table_bin_size", _table_value(
             "table_bin_size", self.table_bin_size, self.bin_sizes, THESIS_BIN_SIZE, integer=True
         ))

@@ -6,6 +6,7 @@ CSV file, or from columns in memory. Column names default to :mod:`graspsim.sche
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Mapping, Sequence
@@ -53,6 +54,10 @@ class LabelledGrasps:
     kept_rows : (n,) int or None
         Positions in the source table of the rows kept (:func:`grasps_from_columns` sets it;
         None for a table made otherwise, such as the synthetic one).
+    success_threshold : float or None
+        The success threshold the table's labels were made with: a ``graspsim generate``
+        folder's (its manifest's ``[shake] success_threshold``), None for a table that carries
+        none (a CSV, a Parquet file), which is learned at the caller's threshold.
     """
 
     features: np.ndarray
@@ -64,6 +69,7 @@ class LabelledGrasps:
     source: str = "<memory>"
     n_dropped: int = 0
     kept_rows: np.ndarray | None = None
+    success_threshold: float | None = None
 
     @property
     def n_rows(self) -> int:
@@ -222,9 +228,21 @@ def read_grasps(
             f"dataset {path}: unknown format {path.suffix!r}; use .parquet, a folder of "
             "Parquet shards, or .csv"
         )
-    return grasps_from_columns(
+    grasps = grasps_from_columns(
         table, features, surrogate, truth, source=str(path), drop_nonfinite=drop_nonfinite
     )
+    own = _manifest_threshold(path) if path.is_dir() else None
+    return grasps if own is None else dataclasses.replace(grasps, success_threshold=own)
+
+
+def _manifest_threshold(path: Path) -> float | None:
+    """The ``[shake] success_threshold`` a dataset folder's manifest records (None without)."""
+    try:
+        manifest = json.loads((path / "_manifest.json").read_text())
+        value = manifest["config"]["shake"]["success_threshold"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return float(value)
 
 
 class PlannedDatasetWarning(UserWarning):

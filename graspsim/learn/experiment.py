@@ -12,6 +12,7 @@ depend on ``n_jobs``.
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass
@@ -55,6 +56,28 @@ def _split_random_state(split: int, seed: int) -> int:
 def surrogate_labels(energy: np.ndarray, threshold: float) -> np.ndarray:
     """Surrogate success: ``energy : (n,) float`` below ``threshold`` -> ``(n,) int`` 0/1."""
     return (np.asarray(energy) < threshold).astype(np.int64)
+
+
+def agreed_threshold(grasps: LabelledGrasps, requested: float = SUCCESS_THRESHOLD,
+                     override: bool = False) -> float:
+    """The success threshold to learn ``grasps`` against: one truth, the dataset's own.
+
+    A table that carries its threshold (a ``graspsim generate`` folder: its manifest's
+    ``[shake] success_threshold``, ``grasps.success_threshold``) is learned at it; the
+    ``requested`` default (:data:`graspsim.schema.SUCCESS_THRESHOLD`) follows it. Another
+    ``requested`` value is used only with ``override`` (``threshold_override = true``, which the
+    run's records name); without it DatasetError says both and the fix. A table that carries
+    none is learned at ``requested``."""
+    own = grasps.success_threshold
+    if own is None or math.isclose(own, requested) or override:
+        return requested
+    if math.isclose(requested, SUCCESS_THRESHOLD):
+        return own
+    raise DatasetError(
+        f"{grasps.source} was labelled at success rate >= {own:g} (its manifest's [shake] "
+        f"success_threshold), but {requested:g} was asked: leave success_threshold out to learn "
+        "against the dataset's own truth, or set threshold_override = true to learn against "
+        "another one (the records say so)")
 
 
 def truth_labels(success_rate: np.ndarray,
@@ -232,6 +255,9 @@ def run_experiment(
     summaries. Raises :class:`~graspsim.learn.dataset.DatasetError` for unusable data.
     """
     config = ExperimentConfig() if config is None else config
+    threshold = agreed_threshold(grasps, config.success_threshold, config.threshold_override)
+    if threshold != config.success_threshold:
+        config = config.replace(success_threshold=threshold)
     check_grasps(grasps, config)
     X = np.ascontiguousarray(grasps.features, dtype=np.float64)
     energy = np.asarray(grasps.energy, dtype=np.float64)

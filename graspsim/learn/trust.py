@@ -42,7 +42,12 @@ from threadpoolctl import threadpool_limits
 from graspsim.jsonfile import json_ready
 from graspsim.learn.config import ExperimentConfig
 from graspsim.learn.dataset import LabelledGrasps
-from graspsim.learn.experiment import fit_split, split_thirds, surrogate_labels
+from graspsim.learn.experiment import (
+    agreed_threshold,
+    fit_split,
+    split_thirds,
+    surrogate_labels,
+)
 from graspsim.learn.filtering import PrecisionFilter
 from graspsim.learn.guarantee import GuaranteedPrecisionFilter, certification_probability
 from graspsim.learn.ltt import LearnThenTestFilter
@@ -68,14 +73,22 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
                   delta: float = 0.1, n_splits: int = 100, seed: int = 0, bin_size: int = 30,
                   classifiers: tuple[str, ...] = ("global_gp", "global_lr", "local_lr"),
                   success_threshold: float = SUCCESS_THRESHOLD,
-                  acceptance: dict | None = None) -> list[dict]:
+                  acceptance: dict | None = None,
+                  threshold_override: bool = False) -> list[dict]:
     """The records of one surrogate column (see the module docstring), for every target
-    (each classifier is fitted once per split and filtered at every target).
+    (each classifier is fitted once per split and filtered at every target). The truth is
+    the table's own success threshold where it carries one
+    (:func:`graspsim.learn.experiment.agreed_threshold`; another only with
+    ``threshold_override``, and every record then names it).
 
     ``acceptance``: a dict to fill with ``(method, classifier, target) -> (accepted (n,),
     tested (n,))``, per row of the table the number of splits in which it was a test point
     accepted as a predicted success, and in which it was a test point (where each method
     trusts the surrogate: the report's maps)."""
+    own = agreed_threshold(grasps, success_threshold, threshold_override)
+    overridden = threshold_override and grasps.success_threshold is not None \
+        and own != grasps.success_threshold
+    success_threshold = own
     table = oriented(grasps, higher_is_success)
     cut = -threshold if higher_is_success else threshold
     targets = tuple(float(t) for t in targets)
@@ -148,6 +161,9 @@ def trust_records(grasps: LabelledGrasps, *, surrogate: str, threshold: float,
         if r["method"] in GUARANTEED_METHODS:
             r["ideal_coverage"] = ideal_coverage(thesis[(r["classifier"], r["target"])],
                                                  n_calibration, delta)
+        if overridden:  # learned against another truth than the dataset's own: say which
+            r["success_threshold"] = success_threshold
+            r["threshold_override"] = True
     return [json_ready(r) for r in records]
 
 
