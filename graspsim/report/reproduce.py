@@ -65,12 +65,18 @@ N_RENDERS = 6
 RENDER_SIZE = (320, 240)
 
 
-def _labelled(table, experiment):
-    """LabelledGrasps of the dataset table and the table rows they came from (same order)."""
+def _labelled(table, experiment, manifest: dict | None = None):
+    """LabelledGrasps of the dataset table and the table rows they came from (same order); with
+    the dataset's ``manifest``, the grasps carry its success threshold (one truth)."""
+    import dataclasses
+
     from graspsim.learn import grasps_from_columns
 
     grasps = grasps_from_columns(table, source="dataset",
                                  drop_nonfinite=experiment.drop_nonfinite)
+    own = ((manifest or {}).get("config") or {}).get("shake", {}).get("success_threshold")
+    if own is not None:
+        grasps = dataclasses.replace(grasps, success_threshold=float(own))
     if grasps.n_dropped:
         table = table.take(grasps.kept_rows)
     return grasps, table
@@ -158,6 +164,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
     """
     from graspsim.data import generate, read_dataset, read_manifest
     from graspsim.learn import run_experiment
+    from graspsim.learn.experiment import agreed_threshold
     from graspsim.objects import build, builtin_names
     from graspsim.report.markdown import report_markdown
     from graspsim.report.tables import (
@@ -193,7 +200,10 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
     cfg = settings.experiment
     log.stage("experiment", f"{cfg.n_splits} splits, bin sizes {list(cfg.bin_sizes)}, energy "
               f"thresholds {[f'{t:g}' for t in cfg.energy_thresholds]}")
-    grasps, table = _labelled(table, cfg)
+    grasps, table = _labelled(table, cfg, manifest)
+    threshold = agreed_threshold(grasps, cfg.success_threshold, cfg.threshold_override)
+    if threshold != cfg.success_threshold:  # the figures and the fidelity use the same truth
+        cfg = cfg.replace(success_threshold=threshold)
     cfg, dropped = _fit_grid(grasps, cfg, log)
     result = run_experiment(grasps, cfg)
     findings = check_findings(result)
