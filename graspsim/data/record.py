@@ -46,6 +46,7 @@ from graspsim.schema import (
     RECORD_STATUSES,
     TRIAL_STATUSES,
 )
+from graspsim.surrogates import BY_COLUMN, SCORED
 
 #: The Arrow types of the columns.
 FLOAT, INT, STRING, BOOL = pa.float64(), pa.int64(), pa.string(), pa.bool_()
@@ -55,10 +56,13 @@ _METRIC_UNITS = {
     "equilateralness": "1", "grasp_volume": "cm^3", "finger_extension": "1",
     "finger_spread": "1", "finger_limit": "1", "parallel_symmetry": "1",
     "perpendicular_symmetry": "1", "volume_enclosed": "1", "skewness": "deg",
-    "epsilon": "1", "wrench_volume": "1",
+    # the surrogates among the metrics (epsilon, wrench_volume): their units are the registry's
+    **{s.column: s.unit for s in SCORED if s.column in METRIC_NAMES},
 }
-_ENERGY_UNITS = {"energy_contact": "mm", "energy_potential_quality": "1",
-                 "energy_guided_potential_quality": "1", "energy_autograsp_quality": "1"}
+#: The surrogate the shake fills (graspsim.surrogates).
+_NOMINAL = BY_COLUMN["nominal_held"]
+#: The surrogates that are not metrics (the energies), in the registry's order.
+_SURROGATE_COLUMNS = tuple(s for s in SCORED if s.column not in METRIC_NAMES)
 
 # name, type, unit, description; "flatten" for the CSV export: "join" (";"-joined) or "expand"
 # (one column per element, name_0, name_1, ...)
@@ -92,8 +96,7 @@ _COLUMNS: list[tuple] = [
     ("contact_distances_mm", FLOAT_LIST, "mm", "distance of each of the 19 virtual contacts to the "
      "object surface", "expand"),
     *[(name, FLOAT, _METRIC_UNITS[name], f"thesis metric {name}") for name in METRIC_NAMES],
-    *[(name, FLOAT, _ENERGY_UNITS[name], f"GraspIt! energy {name[7:]}, lower is better")
-      for name in ENERGY_COLUMNS],
+    *[(s.column, FLOAT, s.unit, s.description) for s in _SURROGATE_COLUMNS],
     ("gws_epsilon", FLOAT, "1", "raw L1 epsilon of the real contacts, -1 without force closure"),
     ("force_closure", BOOL, "", "the real contacts give force closure"),
     ("n_trials", INT, "", "shake trials run"),
@@ -133,8 +136,7 @@ _COLUMNS: list[tuple] = [
      "expand"),
     ("nominal_status", STRING, "", "[shake] nominal_trial: status of the unperturbed trial "
      "(success, failure, unstable or invalid; null when not run); never part of the label"),
-    ("nominal_held", FLOAT, "1", "[shake] nominal_trial: 1 when the unperturbed trial held, else 0 "
-     "(also when it was unstable or invalid: see nominal_status); a cheap surrogate"),
+    (_NOMINAL.column, FLOAT, _NOMINAL.unit, _NOMINAL.description),
     ("test_role", STRING, "", "planned datasets: why the test planner shook this grasp, explore or "
      "certify (null when every grasp is shaken)"),
     ("test_batch", INT, "", "planned datasets: the test planner's batch, from 0 (null when every "
@@ -232,7 +234,7 @@ def _sampled_fields(sampled, runner) -> dict:
 def _score_fields(scored) -> dict:
     out = {"contact_distances_mm": [_num(v) for v in scored.contact_distances_mm]}
     out.update({name: _num(scored.metrics[name]) for name in METRIC_NAMES})
-    out.update({col: _num(scored.energies[col[7:]]) for col in ENERGY_COLUMNS})
+    out.update({s.column: _num(s.value(scored)) for s in _SURROGATE_COLUMNS})
     out["gws_epsilon"] = _num(scored.gws_epsilon)
     out["force_closure"] = bool(scored.gws_epsilon > 0)
     return out

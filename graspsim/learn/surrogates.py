@@ -1,4 +1,5 @@
-"""The surrogate columns of a graspsim dataset: which way is success, and where the line is.
+"""The surrogate columns of a graspsim dataset: which way is success, and where the line is
+(derived from the registry, :mod:`graspsim.surrogates`).
 
 Each surrogate label is "success when the column is below (or above) its threshold". The
 directions and thresholds are the scorers' own definitions, not fitted to the ground truth:
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 
 from graspsim.errors import ConfigError
 from graspsim.schema import METRIC_NAMES
+from graspsim.surrogates import REGISTRY
 
 
 @dataclass(frozen=True)
@@ -38,16 +40,9 @@ class Surrogate:
     meaning: str
 
 
-SURROGATES = {s.column: s for s in (
-    Surrogate("energy_contact", 30.0, False, "virtual contacts near the surface (thesis: < 30)"),
-    Surrogate("energy_potential_quality", 0.0, False, "force closure (negative: -epsilon)"),
-    Surrogate("energy_guided_potential_quality", 0.0, False,
-              "force closure (negative: -epsilon)"),
-    Surrogate("energy_autograsp_quality", 0.0, False, "force closure (negated quality)"),
-    Surrogate("epsilon", 0.0, True, "force closure (Ferrari-Canny epsilon > 0)"),
-    Surrogate("wrench_volume", 0.0, True, "force closure (wrench-space volume > 0)"),
-    Surrogate("nominal_held", 0.5, True, "the unperturbed trial held (one simulated trial)"),
-)}
+#: The documented surrogates, derived from the registry (:mod:`graspsim.surrogates`).
+SURROGATES = {s.column: Surrogate(s.column, s.threshold, s.higher_is_success, s.meaning)
+              for s in REGISTRY}
 
 
 def surrogate(column: str, threshold: float | None = None,

@@ -27,12 +27,11 @@ from graspsim.jsonfile import json_ready
 from graspsim.physical import compare as cmp
 from graspsim.schema import METRIC_NAMES
 from graspsim.sim.outcome import FAILURE_MODES
+from graspsim.surrogates import SCORED
 
 #: Surrogates whose AUROC against the physical outcome the report gives: column, and whether a
 #: higher value means a better grasp.
-SURROGATES = {"energy_contact": False, "energy_potential_quality": False,
-              "energy_guided_potential_quality": False, "energy_autograsp_quality": False,
-              "epsilon": True, "wrench_volume": True}
+SURROGATES = {s.column: s.higher_is_success for s in SCORED}
 
 
 #: The recorded poses' cases the comparison counts (graspsim.physical.frames.hand_checks): a
