@@ -158,13 +158,15 @@ class PlanSettings:
         from graspsim.learn.active import STRATEGIES
         from graspsim.learn.classifiers import CLASSIFIER_LABELS
         from graspsim.learn.surrogates import SURROGATES
-        from graspsim.schema import ENERGY_COLUMNS, METRIC_NAMES
+        from graspsim.schema import METRIC_NAMES
+        from graspsim.surrogates import SCORED
 
         for key, known in (("strategy", STRATEGIES), ("classifier", tuple(CLASSIFIER_LABELS))):
             if getattr(self, key) not in known:
                 raise ConfigError(f"{where} {key}: unknown {key} {getattr(self, key)!r}; "
                                   f"choose from {list(known)}")
-        scored = (*ENERGY_COLUMNS, *METRIC_NAMES, "gws_epsilon")
+        # the registry's scored surrogates, the metrics and the raw epsilon: what a record holds
+        scored = tuple(dict.fromkeys((*(s.column for s in SCORED), *METRIC_NAMES, "gws_epsilon")))
         if self.surrogate not in scored:
             raise ConfigError(f"{where} surrogate: {self.surrogate!r} is not a score a grasp "
                               f"record holds; choose from {list(scored)}")
