@@ -115,15 +115,9 @@ class HandSpec:
 
     def plugin(self, field: str):
         """The object a ``"module:name"`` field (``sampler``, ``scorer``) names, imported."""
-        import importlib
-
         path = getattr(self, field)
-        module, _, name = path.partition(":")
-        try:
-            return getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError) as exc:
-            raise GraspsimError(f"hand {self.name!r}: its {field} {path!r} cannot be imported "
-                                f"({exc}); give it as 'package.module:name'") from exc
+        return _imported(path, f"hand {self.name!r}: its {field} {path!r} cannot be imported "
+                               "({exc}); give it as 'package.module:name'")
 
     def summary(self) -> dict:
         """``{"name", "fingers", "source"}`` (``graspsim hand list --json``)."""
@@ -216,16 +210,22 @@ def _plugins() -> dict[str, str]:
     return {_plugin_spec(f).name: f for f in os.environ.get(PLUGINS_ENV, "").split(",") if f}
 
 
-@functools.cache
-def _plugin_spec(factory: str) -> HandSpec:
+def _imported(path: str, message: str):
+    """The object ``"package.module:name"`` names, imported; else GraspsimError(``message``
+    with ``{exc}`` filled in)."""
     import importlib
 
-    module, _, name = factory.partition(":")
+    module, _, name = path.partition(":")
     try:
-        spec = getattr(importlib.import_module(module), name)()
+        return getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError, ValueError) as exc:
-        raise GraspsimError(f"hand plug-in {factory!r} cannot be loaded ({exc}); give it as "
-                            "'package.module:factory', a function returning a HandSpec") from exc
+        raise GraspsimError(message.format(exc=exc)) from exc
+
+
+@functools.cache
+def _plugin_spec(factory: str) -> HandSpec:
+    spec = _imported(factory, f"hand plug-in {factory!r} cannot be loaded ({{exc}}); give it "
+                              "as 'package.module:factory', a function returning a HandSpec")()
     if not isinstance(spec, HandSpec):
         raise GraspsimError(f"hand plug-in {factory!r} returned {type(spec).__name__}, not a "
                             "HandSpec")

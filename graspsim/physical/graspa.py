@@ -151,6 +151,14 @@ def _matrix(element, where: str) -> np.ndarray:
     return m
 
 
+def read_poses(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Every ``<ManipulationObject name=...>``'s 4x4 transform of a GRASPA scene file, by name
+    (millimetres, as written; the camera-calibration and reaching tests' pose sets)."""
+    path = Path(path)
+    return {node.get("name", ""): _matrix(node, f"{path}: {node.get('name', '')!r}")
+            for node in _parse(path).findall("ManipulationObject")}
+
+
 def _pose_mm(element, where: str) -> tuple[list, list, float]:
     """(position m, quaternion w x y z, rotation correction) of a GRASPA pose in millimetres."""
     m = _matrix(element, where)

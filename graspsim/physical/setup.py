@@ -25,7 +25,6 @@ balanced accuracy).
 from __future__ import annotations
 
 import dataclasses
-import re
 from pathlib import Path
 
 import numpy as np
@@ -62,17 +61,6 @@ def setup_for(rows: list[dict], name: str = "auto") -> ReplaySetup:
     return SETUPS[name]
 
 
-def _poses(path: Path) -> dict[str, np.ndarray]:
-    """GRASPA's <ManipulationObject name=...> 4x4 transforms of one file (millimetres)."""
-    text = path.read_text()
-    out = {}
-    for m in re.finditer(r'<ManipulationObject name="([^"]+)">(.*?)</ManipulationObject>', text,
-                         re.S):
-        values = [float(v) for v in re.findall(r'c\d="([-0-9.eE+]+)"', m.group(2))]
-        out[m.group(1)] = np.array(values[:16]).reshape(4, 4)
-    return out
-
-
 def camera_error(results: str | Path) -> dict:
     """GRASPA-test's camera-robot error: camera-seen minus kinematic hand positions (board
     frame, m) over every camera-calibration output of the first Panda setup folder paired with
@@ -80,15 +68,17 @@ def camera_error(results: str | Path) -> dict:
     over 10 deg belongs to another set; a copy of an output already paired is skipped).
 
     Returns ``{"pairs", "n", "mean" (3,), "sd" (3,), "mean_angle_deg"}``."""
+    from graspsim.physical.graspa import read_poses
+
     setups = sorted((Path(results) / "experiment_data" / "panda").glob("panda-*"))
     if not setups:
         raise GraspsimError(f"{results}: no experiment_data/panda/panda-* folder (GRASPA-test's "
                             "results)")
     setup = setups[0]
-    reached = {p.stem[-1]: _poses(p) for p in sorted((setup / "reaching_test").glob("*.xml"))}
+    reached = {p.stem[-1]: read_poses(p) for p in sorted((setup / "reaching_test").glob("*.xml"))}
     diffs, angles, used, seen_before = [], [], [], set()
     for path in sorted((setup / "camera_calibration").glob("*.xml")):
-        seen = _poses(path)
+        seen = read_poses(path)
         key = tuple(np.round(np.concatenate([m[:3, 3] for m in seen.values()]), 3))
         if not seen or key in seen_before:
             continue
