@@ -91,6 +91,13 @@ def test_a_pinch_holds_a_miss_fails_and_a_pose_in_the_box_is_counted_apart(tmp_p
     assert compared["pinch"]["settle_at_rest"] is True and compared["pinch"]["settle_turn"] < 0.2
     assert {c["case"]: c["n_grasps"] for c in summary["pad_cases"]} == {"clear": 3}
     assert "A pad over the object at the recorded pose" in (out / "report.md").read_text()
+    # the hand came down beside the box top and beside nothing: it pushed on neither
+    assert compared["pinch"]["approach_object_force"] < 1.0
+    assert compared["pinch"]["approach_board_force"] == 0.0
+    assert compared["inside"]["approach_object_force"] is None  # its start is in collision
+    assert {c["case"]: c["n_grasps"] for c in summary["approach_cases"]} == {"below_reflex": 2}
+    assert "The hand pushing before its pads close" in (out / "report.md").read_text()
+    assert summary["settings"]["board_stop"] is False and compared["pinch"]["board_stop"] is None
     from graspsim.errors import GraspsimError
     from graspsim.physical.job import run_compare
 

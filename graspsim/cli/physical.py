@@ -69,6 +69,9 @@ def register(subparsers) -> None:
                          "where a move of at most M metres clears both pads "
                          "(graspsim.physical.clearance), instead of the setup's (graspa-panda "
                          "0.0152, none 0: every pose as recorded)")
+    compare.add_argument("--board-stop", action=argparse.BooleanOptionalAction, default=None,
+                         help="each trial's hand stops where it meets the board "
+                         "(graspsim.physical.board), instead of the setup's (off in both)")
     compare.add_argument("--pose-noise", type=float, default=None, metavar="M",
                          help="per-trial hand position noise, m per axis (default [shake]'s)")
     compare.add_argument("--angle-noise", type=float, default=None, metavar="DEG",
@@ -110,7 +113,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                           seed=args.seed, progress=progress, protocol=args.protocol,
                           setup=args.setup, pose_offset=args.pose_offset,
                           grip_force=args.grip_force, pad_move_bound=args.pad_move_bound,
-                          config=_noise_config(args))
+                          board_stop=args.board_stop, config=_noise_config(args))
     if args.json:
         from graspsim.jsonfile import json_ready
 

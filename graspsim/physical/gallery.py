@@ -19,16 +19,17 @@ def worst_disagreements(flat: list[dict], k: int = 12) -> list[dict]:
 
 def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, config,
                          k: int = 12, size: tuple[int, int] = (240, 180),
-                         protocol: str = "shake", pad_bound: float = 0.0) -> dict:
+                         protocol: str = "shake", pad_bound: float = 0.0,
+                         grip_force: float | None = None, board_stop: bool = False) -> dict:
     """Draw :func:`worst_disagreements` into ``stem``.png/.pdf: ``{"figure": [paths] or None,
     "trials": [ids], "failed": [why]}`` (no figure when nothing disagrees); each closed as
-    ``protocol`` ("graspa" or "shake") closes it, ``pad_bound`` as the replay's."""
+    ``protocol`` ("graspa" or "shake") closes it, ``pad_bound``, ``grip_force`` and
+    ``board_stop`` as the replay's."""
     from graspsim.assets.objects import load
-    from graspsim.physical.replay import place, replay_scene, replayed_grasp
-    from graspsim.physical.stability import StabilityRunner
+    from graspsim.physical.replay import place, replay_runner, replay_scene, replayed_grasp
+    from graspsim.physical.stability import StabilityProtocol
     from graspsim.report.gallery import gallery_figure, render_tile
     from graspsim.report.render import render_grasp
-    from graspsim.sim.rollout import TrialRunner
 
     worst = worst_disagreements(flat, k)
     if not worst:
@@ -43,10 +44,11 @@ def disagreement_gallery(flat: list[dict], table_rows: list[dict], stem: Path, c
 
         def draw(row=row):
             placed = place(load(row["object"]), row["object_pos"], row["object_quat"])
-            scene = replay_scene(placed, config.scene)
-            runner = (StabilityRunner(scene, config) if protocol == "graspa"
-                      else TrialRunner(scene, config))
+            scene = replay_scene(placed, config.scene, grip_force)
             grasp = replayed_grasp(placed, row, pad_bound)[0]
+            runner = replay_runner(scene, config, grasp,
+                                   StabilityProtocol() if protocol == "graspa" else None,
+                                   board_stop)
             return render_grasp(grasp, *size, config=config, runner=runner)
 
         image, why = render_tile(draw, size, r["trial_id"])

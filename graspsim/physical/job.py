@@ -58,7 +58,7 @@ def offset_row(row: dict, pose_offset) -> dict:
 
 def _replay_row(row: dict, config_dict: dict, trials: int, seed: int, protocol: str = "graspa",
                 pose_offset=(0.0, 0.0, 0.0), grip_force: float | None = None,
-                pad_bound: float = 0.0) -> dict:
+                pad_bound: float = 0.0, board_stop: bool = False) -> dict:
     """One row's two replays under ``protocol`` and, for "graspa", one with graspsim's shake
     beside them (worker side)."""
     from graspsim.assets.objects import load
@@ -70,7 +70,8 @@ def _replay_row(row: dict, config_dict: dict, trials: int, seed: int, protocol: 
     model = load(row["object"])
     row = offset_row(row, pose_offset)
     stability = StabilityProtocol() if protocol == "graspa" else None
-    kwargs = {"model": model, "grip_force": grip_force, "pad_bound": pad_bound}
+    kwargs = {"model": model, "grip_force": grip_force, "pad_bound": pad_bound,
+              "board_stop": board_stop}
     first = replay(row, config, trials, seed, protocol=stability, **kwargs)
     second = replay(row, config, trials, seed + 1, scored=False, protocol=stability, **kwargs)
     first["sim_label_seed2"] = second["sim_label"]
@@ -89,8 +90,8 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
     result = result or {}
     for key in ("sim_success_rate", "sim_label", "sim_grasped_rate", "sim_grasped",
                 "sim_label_seed2", "sim_stability", "shake_success_rate", "shake_label",
-                "table_shift", "pad_case", "pad_move", "settle_move", "settle_turn",
-                "settle_at_rest"):
+                "table_shift", "pad_case", "pad_move", "board_stop", "approach_object_force",
+                "approach_board_force", "settle_move", "settle_turn", "settle_at_rest"):
         out[key] = result.get(key)
     statuses = result.get("sim_statuses") or []
     modes = result.get("sim_failure_modes") or []
@@ -121,13 +122,14 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                 workers: int | None = None, seed: int = 0, config=None,
                 progress=None, protocol: str = "graspa", setup: str = "auto",
                 pose_offset=None, grip_force: float | None = None,
-                pad_move_bound: float | None = None) -> dict:
+                pad_move_bound: float | None = None, board_stop: bool | None = None) -> dict:
     """Replay every row of the physical-trial table at ``table_path`` into ``out``; returns the
     summary (what ``compare.json`` holds). ``protocol``: one of :data:`PROTOCOLS`; ``setup``: the
     replay settings of :mod:`graspsim.physical.setup` ("auto": GRASPA's Panda for a table of
     GRASPA trials, none otherwise); ``pose_offset`` ((3,) m added to every recorded hand
-    position, world frame), ``grip_force`` (N per pad) and ``pad_move_bound`` (m,
-    :mod:`graspsim.physical.clearance`) override the setup's."""
+    position, world frame), ``grip_force`` (N per pad), ``pad_move_bound`` (m,
+    :mod:`graspsim.physical.clearance`) and ``board_stop`` (:mod:`graspsim.physical.board`)
+    override the setup's."""
     from graspsim.physical.replay import ReplayError, build_object, hull_note
     from graspsim.physical.setup import setup_for
     from graspsim.physical.table import read_trials
@@ -148,6 +150,7 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     if not (math.isfinite(pad_bound) and pad_bound >= 0.0):
         raise GraspsimError(f"pad_move_bound must be a finite distance >= 0 m, got "
                             f"{pad_move_bound!r}")
+    board_stop = bool(chosen.board_stop if board_stop is None else board_stop)
     if not rows:
         raise GraspsimError(f"{table_path} holds no physical trials")
     out = Path(out)
@@ -170,7 +173,7 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                                 mp_context=multiprocessing.get_context("spawn"),
                                 initializer=init_worker, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(_replay_row, r, config.to_dict(), trials, seed, protocol,
-                               pose_offset, grip_force, pad_bound): r["trial_id"]
+                               pose_offset, grip_force, pad_bound, board_stop): r["trial_id"]
                    for r in todo}
         for k, future in enumerate(cf.as_completed(futures), 1):
             trial_id = futures[future]
@@ -197,6 +200,7 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     summary["settings"].update(protocol=protocol, setup=chosen.name,
                                pose_offset=list(pose_offset),
                                grip_force=grip_force, pad_move_bound=pad_bound,
+                               board_stop=board_stop,
                                pose_noise=config.pose_noise,
                                angle_noise=config.angle_noise)
     summary["objects_from_hull"] = hulls
@@ -204,7 +208,8 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
 
     gallery = disagreement_gallery(flat, [offset_row(r, pose_offset) for r in rows],
                                    tmp / "gallery", config, protocol=protocol,
-                                   pad_bound=pad_bound)
+                                   pad_bound=pad_bound, grip_force=grip_force,
+                                   board_stop=board_stop)
     if gallery["figure"]:
         gallery["figure"] = [Path(p).name for p in gallery["figure"]]
     summary["gallery"] = gallery
@@ -214,6 +219,23 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
         os.replace(path, out / path.name)
     tmp.rmdir()
     return summary
+
+
+#: How hard the replay's hand pushed before its pads closed: on nothing past the reflex force,
+#: on the board, on the object (the larger of the two when both).
+APPROACH_CASES = ("below_reflex", "on_board", "on_object")
+
+
+def approach_case(row: dict) -> str | None:
+    """A replayed row's :data:`APPROACH_CASES` entry (None when it was not measured)."""
+    from graspsim.physical.board import REFLEX_FORCE
+
+    on_object, on_board = row.get("approach_object_force"), row.get("approach_board_force")
+    if on_object is None or on_board is None:
+        return None
+    if max(on_object, on_board) <= REFLEX_FORCE:
+        return "below_reflex"
+    return "on_object" if on_object >= on_board else "on_board"
 
 
 def _case_figures(group: list[dict]) -> dict:
@@ -256,6 +278,9 @@ def summarize(flat: list[dict], trials: int, seed: int, unbuilt: dict[str, str])
     summary["pad_cases"] = [  # graspsim.physical.clearance: a pad over the object
         {"case": case, **_case_figures([r for r in flat if r.get("pad_case") == case])}
         for case in sorted({r["pad_case"] for r in flat if r.get("pad_case")})]
+    summary["approach_cases"] = [  # graspsim.physical.board: the hand pushing before it closes
+        {"case": case, **_case_figures(group)} for case in APPROACH_CASES
+        for group in [[r for r in flat if approach_case(r) == case]] if group]
     try:
         summary["trust"] = trust_section(flat)
     except GraspsimError as exc:  # the comparison stands without it; say why it is missing
@@ -313,6 +338,19 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
             len(replayed) - len(done), "n_splits": n_splits, "records": records}
 
 
+def approach_markdown(cases: list[dict]) -> list[str]:
+    """The report's table of :func:`approach_case`."""
+    if not cases:
+        return []
+    return ["The hand pushing before its pads close, over the unperturbed approach "
+            "(`graspsim.physical.board`; a real Panda stops itself past 20 N, Franka's default "
+            "collision threshold):", "",
+            "| case | grasps | replayed | accuracy | physical rate | simulated rate |",
+            "|:---|---:|---:|---:|---:|---:|",
+            *(f"| {c['case']} | {c['n_grasps']} | {c['n_replayed']} | {_pct(c['accuracy'])} | "
+              f"{_pct(c['physical_rate'])} | {_pct(c['simulated_rate'])} |" for c in cases), ""]
+
+
 def gallery_markdown(gallery: dict) -> list[str]:
     """The report's gallery of the worst disagreements (nothing when none disagree)."""
     if not gallery.get("figure"):
@@ -359,7 +397,9 @@ def protocol_markdown(summary: dict) -> list[str]:
              f"`{settings.get('setup', 'none')}`, {settings.get('trials')} trials "
              f"per replay, hand offset {settings.get('pose_offset', [0, 0, 0])} m, gripping "
              f"force {settings.get('grip_force') or 70} N per pad, pose noise "
-             f"{settings.get('pose_noise')} m and {settings.get('angle_noise')} deg.", "",
+             f"{settings.get('pose_noise')} m and {settings.get('angle_noise')} deg, the hand "
+             f"{'stopping on' if settings.get('board_stop') else 'driven as recorded into'} "
+             "the board.", "",
              "| layout | grasps | replayed | accuracy | balanced | AUROC | majority |",
              "|:---|---:|---:|---:|---:|---:|---:|"]
     lines += [f"| {r['layout']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])} | "
@@ -429,6 +469,7 @@ def report_markdown(summary: dict) -> str:
               *(f"| {c['case']} | {c['n_grasps']} | {c['n_replayed']} | {_pct(c['accuracy'])} | "
                 f"{_pct(c['physical_rate'])} | {_pct(c['simulated_rate'])} |"
                 for c in summary.get("pad_cases", [])), "",
+              *approach_markdown(summary.get("approach_cases", [])),
               *gallery_markdown(summary.get("gallery") or {}),
               *trust_markdown(summary.get("trust") or {}),
               *(f"`{n}` was built from its convex hull (its mesh is not watertight; 90% of its "

@@ -242,8 +242,22 @@ def replayed_grasp(placed: PlacedObject, row: dict, pad_bound: float = 0.0):
 NOT_LIFTED = ("never_lifted", "dropped_lift")
 
 
+def replay_runner(scene, config, grasp, protocol=None, board_stop: bool = False):
+    """The trial runner of a replay: graspsim's shake (``protocol`` None) or ``protocol``'s,
+    with ``board_stop`` the hand stopping where it meets the board
+    (:class:`graspsim.physical.board.BoardStop`, fitted to ``grasp``'s pre-shape)."""
+    from graspsim.physical.board import BoardStop, hand_corners
+    from graspsim.sim.rollout import TrialRunner
+
+    runner = TrialRunner(scene, config) if protocol is None else protocol.runner(scene, config)
+    if board_stop:
+        runner.reach = BoardStop(hand_corners(scene, grasp), most=runner.config.backoff)
+    return runner
+
+
 def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool = True,
-           protocol=None, grip_force: float | None = None, pad_bound: float = 0.0) -> dict:
+           protocol=None, grip_force: float | None = None, pad_bound: float = 0.0,
+           board_stop: bool = False) -> dict:
     """Replay one trial row (the physical table's columns) under ``config`` (a ShakeConfig):
     graspsim's shake, or with ``protocol`` (a
     :class:`graspsim.physical.stability.StabilityProtocol`, or anything whose
@@ -252,29 +266,37 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     of the share of rotated waypoints at which the object was still held (None without a valid
     trial). ``grip_force``: as for :func:`replay_scene`. ``pad_bound`` (m): a pad over the
     object moves the hand along its closing axis where a move of at most this much clears it
-    (:func:`graspsim.physical.clearance.clear_pads`; 0: replayed as recorded).
+    (:func:`graspsim.physical.clearance.clear_pads`; 0: replayed as recorded). ``board_stop``:
+    each trial's hand stops where it meets the board (:mod:`graspsim.physical.board`).
 
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
     "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift",
-    "pad_case", "pad_move", "settle_move", "settle_turn", "settle_at_rest", "score"}``:
+    "pad_case", "pad_move", "board_stop", "approach_object_force", "approach_board_force",
+    "settle_move", "settle_turn", "settle_at_rest", "score"}``:
     the success rate and label of the whole protocol, the share of valid trials whose object was
     lifted with the hand (it failed, if at all, after the lift) and its label at the same
     threshold, the trials' statuses, the failed trials' failure modes
     (:data:`graspsim.sim.outcome.FAILURE_MODES`), the invalid and unstable trials' reasons, the
     z move of the object, the pad case and move (m; :mod:`graspsim.physical.clearance`), how far
+    (m) the unperturbed hand backs off from the board (None without ``board_stop``), the
+    largest force (N) its approach puts on the object and on the board
+    (:func:`graspsim.physical.board.approach_contact`; None unless ``scored``), how far
     (m) and how much (deg) the object moved coming to rest and whether it did
     (:mod:`graspsim.physical.resting`), and with ``scored`` the nominal closed grasp's energies
     and metrics (None when the hand does not close on it).
     A row whose object does not build raises ReplayError."""
+    from graspsim.physical.board import approach_contact
     from graspsim.schema import held
     from graspsim.scoring import score as score_grasp
-    from graspsim.sim.rollout import TrialRunner
 
     model = model or build_object(row["object"], row["mesh"], row["mass"])
     placed = place(model, row["object_pos"], row["object_quat"])
     scene = replay_scene(placed, config.scene, grip_force)
     grasp, pad_case, pad_move = replayed_grasp(placed, row, pad_bound)
-    runner = TrialRunner(scene, config) if protocol is None else protocol.runner(scene, config)
+    runner = replay_runner(scene, config, grasp, protocol, board_stop)
+    backed = None if runner.reach is None else \
+        runner.reach.back_off(scene.palm_pose(grasp.pose))
+    pushed = approach_contact(runner, grasp) if scored else None
     result = runner.shake(grasp, trials, seed, with_closed=scored)
     valid = [o for o in result.trials if o.valid]
     lifted = [o.status == "success" or o.failure_mode not in NOT_LIFTED for o in valid]
@@ -294,6 +316,9 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
             "sim_reasons": sorted({o.reason for o in result.trials
                                    if o.status in ("invalid", "unstable")}),
             "table_shift": placed.shift, "pad_case": pad_case, "pad_move": pad_move,
+            "board_stop": backed,
+            "approach_object_force": None if pushed is None else pushed["object"],
+            "approach_board_force": None if pushed is None else pushed["board"],
             **_settle_record(placed.settled),
             "score": score,
             **({} if protocol is None else {"sim_stability": _mean_stability(runner, valid)})}

@@ -43,12 +43,14 @@ class ReplaySetup:
     ``pad_move_bound`` m, the farthest the nearest move of the hand along its closing axis
     that puts the object between its open pads may be, where a pad is over the object (the move
     made may reach further: :mod:`graspsim.physical.clearance`; 0: every pose replayed as
-    recorded)."""
+    recorded), ``board_stop``: each trial's hand stops where it meets the board
+    (:mod:`graspsim.physical.board`; off in both setups, see there)."""
 
     name: str
     pose_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     grip_force: float | None = None
     pad_move_bound: float = 0.0
+    board_stop: bool = False
 
 
 #: GRASPA-test's Franka Panda (module docstring).

@@ -121,7 +121,13 @@ class PreparedTrial:
 
 
 class TrialRunner:
-    """Runs shake trials of grasps on one object's scene with one config."""
+    """Runs shake trials of grasps on one object's scene with one config.
+
+    ``reach``: None, or a callable that takes a trial's commanded palm pose at the grasp (4, 4
+    world, after its perturbation) and gives the pose the hand actually stops at (a physical
+    replay's arm that stops on the board: :class:`graspsim.physical.board.BoardStop`)."""
+
+    reach = None
 
     def __init__(self, scene: ShakeScene, config: ShakeConfig):
         self.scene = scene
@@ -173,6 +179,8 @@ class TrialRunner:
         pose = palm.copy()
         pose[:3, :3] = pert["rotation"] @ palm[:3, :3]
         pose[:3, 3] += pert["offset"]
+        if self.reach is not None:
+            pose = self.reach(pose)
         record = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                   for k, v in pert.items() if k != "rotation"}
         if pose[2, 3] < 0.0:

@@ -1,0 +1,124 @@
+"""The hand stops where it meets the board: an option of the replay, off by default.
+
+A recorded grasp pose may put the open fingers into the board (GRASPA's Panda, at the replay's
+poses: the open hand's lowest corner below it for 17.6% of the 335 grasps as recorded, down to
+16.1 mm, and for 27.8% with the setup's camera offset, down to 27.0 mm). graspsim's replay
+drives the wrist to the pose with a stiff servo (up to 400 N), so those fingers press on the
+board, where the pads may not slide closed. A real arm does not do that: the benchmark's Panda
+grasp server moves along a Cartesian path that MoveIt checks against a table box, and the arm
+stops itself once the force at the hand passes its collision threshold (:data:`REFLEX_FORCE`).
+With :class:`BoardStop` each trial's hand (after its perturbation) is moved back along its
+approach axis until the lowest corner of its open hand lies :data:`BOARD_MARGIN` above the
+board, as an arm that stops there would. A hand whose approach does not point down (less than
+:data:`MIN_DESCENT` of its length) or that would have to back off further than ``most`` (the
+approach's own length) is left where it is. :func:`approach_contact` measures how hard a
+replay's hand pushes on the object and on the board before its pads close.
+
+Measured on GRASPA's layouts 0 and 1 (``experiments/graspa_ablations.py``, the record in
+``experiments/physical/graspa_ablations.json``, 2 trials per grasp): the stop raises layout 0's
+balanced accuracy from 0.627 to 0.639 and lowers layout 1's from 0.767 to 0.656, because the
+replay then lifts and holds the hammer, which the robot held in none of its 25 grasps. It is
+not the shipped default (``docs/physical.md``, "What was tried").
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+#: Clearance left between the hand's lowest corner and the board, m.
+BOARD_MARGIN = 0.001
+#: Smallest downward share of the approach axis for which backing off raises the hand.
+MIN_DESCENT = 0.1
+
+
+def hand_corners(scene, grasp) -> np.ndarray:
+    """(n, 3) corners of the bounding boxes of the hand's collision geoms in the palm frame, m,
+    with the fingers at the grasp's pre-shape (the hand as it approaches)."""
+    model = scene.model
+    data = mujoco.MjData(model)
+    hand = scene.bind_hand(model)
+    lifted = np.eye(4)
+    lifted[2, 3] = 1.0  # anywhere clear of the table: only the hand's own shape is read
+    hand.start(data, lifted, grasp)
+    palm = model.body(f"{scene.hand_spec.name}/palm").id
+    palm_rot, palm_pos = data.xmat[palm].reshape(3, 3), data.xpos[palm]
+    signs = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)], float)
+    corners = []
+    for g in hand.geom_ids:
+        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        local = centre + signs * half
+        world = local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        corners.append((world - palm_pos) @ palm_rot)
+    return np.concatenate(corners)
+
+
+class BoardStop:
+    """A callable that moves a commanded palm pose (4, 4 world; the board's top at z = 0) back
+    along its approach axis (+z of the palm) to where the hand's lowest corner clears the board
+    by ``margin``; ``corners`` from :func:`hand_corners`; ``most``: the farthest it backs off,
+    m. :meth:`back_off` gives the distance for a pose (0 when the pose is left as it is)."""
+
+    def __init__(self, corners: np.ndarray, margin: float = BOARD_MARGIN, most: float = 0.06):
+        self.corners = np.asarray(corners, dtype=float)
+        self.margin = float(margin)
+        self.most = float(most)
+
+    def back_off(self, pose: np.ndarray) -> float:
+        """How far (m) the hand at ``pose`` moves back along its approach; 0 for a hand clear
+        of the board, one whose approach does not point down, or one that would go further
+        than ``most``."""
+        pose = np.asarray(pose, dtype=float)
+        lowest = float((self.corners @ pose[:3, :3].T)[:, 2].min() + pose[2, 3])
+        depth = self.margin - lowest
+        descent = -float(pose[2, 2])
+        if depth <= 0.0 or descent < MIN_DESCENT:
+            return 0.0
+        back = depth / descent
+        return back if back <= self.most else 0.0
+
+    def __call__(self, pose: np.ndarray) -> np.ndarray:
+        out = np.array(pose, dtype=float)
+        out[:3, 3] -= self.back_off(out) * out[:3, 2]
+        return out
+
+
+#: Franka's default collision threshold on the force at the hand, N (``franka_control``'s
+#: defaults in franka_ros: upper Cartesian force thresholds of 20 N along x, y and z). A real
+#: Panda stops itself with a reflex once the hand pushes harder on anything.
+REFLEX_FORCE = 20.0
+
+
+def approach_contact(runner, grasp) -> dict | None:
+    """The largest total normal force (N) the object and the board (the table and any riser)
+    bear from the hand over the unperturbed trial's approach, before the pads close:
+    ``{"object": N, "board": N}``; None when the start is invalid. A replay whose hand pushes
+    harder than :data:`REFLEX_FORCE` here is one a real Panda would not have made."""
+    trial = runner.nominal_trial(grasp)
+    if trial.invalid:
+        return None
+    scene = runner.scene
+    model = trial.model
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, trial.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    hand = set(int(g) for g in scene.hand_geoms)
+    obj = set(int(g) for g in scene.object_geoms)
+    force = np.zeros(6)
+    most = {"object": 0.0, "board": 0.0}
+    for k in range(runner.line.stop("approach")):
+        data.ctrl[:] = trial.ctrl[k]
+        mujoco.mj_step(model, data)
+        total = {"object": 0.0, "board": 0.0}
+        for i in range(data.ncon):
+            g1, g2 = int(data.contact.geom1[i]), int(data.contact.geom2[i])
+            if (g1 in hand) == (g2 in hand):
+                continue
+            other = g2 if g1 in hand else g1
+            where = "object" if other in obj else \
+                "board" if other in scene.support_geoms else None
+            if where:
+                mujoco.mj_contactForce(model, data, i, force)
+                total[where] += float(force[0])
+        for where, value in total.items():
+            most[where] = max(most[where], value)
+    return most
