@@ -54,15 +54,69 @@ def _one(row: dict, trials: int, seed: int, candidate: dict) -> dict:
     from graspsim.sim import ShakeConfig
 
     config = ShakeConfig.from_dict({"pose_noise": candidate["pose_noise"],
-                                    "angle_noise": candidate["angle_noise"]})
+                                    "angle_noise": candidate["angle_noise"],
+                                    "friction_scale": candidate.get("friction_scale", 1.0)})
     try:
         out = replay(offset_row(row, candidate["pose_offset"]), config, trials, seed,
                      model=load(row["object"]), scored=False, protocol=StabilityProtocol(),
                      grip_force=candidate["grip_force"],
-                     pad_bound=candidate["pad_move_bound"])
+                     pad_bound=candidate["pad_move_bound"],
+                     board_stop=candidate.get("board_stop", False))
     except GraspsimError:
         return {"trial_id": row["trial_id"], "sim_label": None, "sim_success_rate": None}
     return {k: out[k] for k in ("trial_id", "sim_label", "sim_success_rate")}
+
+
+def evaluate(candidates: dict, rows: list[dict], trials: int, seed: int,
+             workers: int) -> dict:
+    """Replay every row under every candidate: ``{name: {layout: agreement figures}}``."""
+    from graspsim.data.jobs import init_worker
+    from graspsim.physical.compare import agreement
+    from graspsim.physical.replay import ReplayError, build_object
+
+    built = set()
+    for name in sorted({r["object"] for r in rows}):
+        first = next(r for r in rows if r["object"] == name)
+        try:
+            build_object(name, first["mesh"], first["mass"])
+            built.add(name)
+        except ReplayError:
+            pass
+    todo = [r for r in rows if r["object"] in built]
+    keep = ("trial_id", "layout", "object", "setup", "physical_success")
+    layouts = sorted({str(r["layout"]) for r in rows})
+    figures: dict[str, dict] = {}
+    with cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                initializer=init_worker, initargs=(os.getpid(),)) as pool:
+        for name, candidate in candidates.items():
+            results = {o["trial_id"]: o for o in pool.map(
+                _one, todo, [trials] * len(todo), [seed] * len(todo),
+                [candidate] * len(todo))}
+            flat = [{**{k: r[k] for k in keep}, "layout": str(r["layout"]),
+                     **results.get(r["trial_id"], {"sim_label": None,
+                                                   "sim_success_rate": None})}
+                    for r in rows]
+            figures[name] = {layout: {k: v for k, v in agreement(
+                [r for r in flat if r["layout"] == layout], "physical_success").items()
+                if k not in ("per_object", "per_planner", "reliability")}
+                for layout in layouts}
+            print(name, json.dumps({lay: round(f["balanced_accuracy"] or 0, 3)
+                                    for lay, f in figures[name].items()}), file=sys.stderr,
+                  flush=True)
+    return figures
+
+
+def leave_one_layout_out(figures: dict, layouts: list[str]) -> list[dict]:
+    """For each layout the candidate with the highest balanced accuracy there, scored on each
+    other layout."""
+    crossed = []
+    for fit in layouts:
+        best = max(figures, key=lambda c: figures[c][fit]["balanced_accuracy"] or 0.0)
+        for test in layouts:
+            if test != fit:
+                crossed.append({"fit_on": fit, "chosen": best, "report_on": test,
+                                **figures[best][test]})
+    return crossed
 
 
 def main(argv=None) -> int:
@@ -75,8 +129,6 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
 
-    from graspsim.physical.compare import agreement
-    from graspsim.physical.replay import ReplayError, build_object
     from graspsim.physical.setup import camera_error
     from graspsim.physical.table import read_trials
 
@@ -96,45 +148,9 @@ def main(argv=None) -> int:
                         "pose_noise": round(spread, 4) if noise_name != "noise_3mm" else noise,
                         "angle_noise": round(angle, 2), "pad_move_bound": bound}
     rows = read_trials(args.table).to_pylist()
-    built = set()
-    for name in sorted({r["object"] for r in rows}):
-        first = next(r for r in rows if r["object"] == name)
-        try:
-            build_object(name, first["mesh"], first["mass"])
-            built.add(name)
-        except ReplayError:
-            pass
-    todo = [r for r in rows if r["object"] in built]
-    keep = ("trial_id", "layout", "object", "setup", "physical_success")
-    layouts = sorted({str(r["layout"]) for r in rows})
-    figures: dict[str, dict] = {}
     start = time.perf_counter()
-    from graspsim.data.jobs import init_worker
-
-    with cf.ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn"),
-                                initializer=init_worker, initargs=(os.getpid(),)) as pool:
-        for name, candidate in candidates.items():
-            results = {o["trial_id"]: o for o in pool.map(
-                _one, todo, [args.trials] * len(todo), [args.seed] * len(todo),
-                [candidate] * len(todo))}
-            flat = [{**{k: r[k] for k in keep}, "layout": str(r["layout"]),
-                     **results.get(r["trial_id"], {"sim_label": None,
-                                                   "sim_success_rate": None})}
-                    for r in rows]
-            figures[name] = {layout: {k: v for k, v in agreement(
-                [r for r in flat if r["layout"] == layout], "physical_success").items()
-                if k not in ("per_object", "per_planner", "reliability")}
-                for layout in layouts}
-            print(name, json.dumps({lay: round(f["balanced_accuracy"] or 0, 3)
-                                    for lay, f in figures[name].items()}), file=sys.stderr,
-                  flush=True)
-    crossed = []
-    for fit in layouts:
-        best = max(candidates, key=lambda c: figures[c][fit]["balanced_accuracy"] or 0.0)
-        for test in layouts:
-            if test != fit:
-                crossed.append({"fit_on": fit, "chosen": best, "report_on": test,
-                                **figures[best][test]})
+    figures = evaluate(candidates, rows, args.trials, args.seed, args.workers)
+    crossed = leave_one_layout_out(figures, sorted({str(r["layout"]) for r in rows}))
     record = {"camera_error": error, "candidates": candidates, "trials": args.trials,
               "seed": args.seed, "per_candidate": figures, "leave_one_layout_out": crossed,
               "seconds": round(time.perf_counter() - start, 1)}
