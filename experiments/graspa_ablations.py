@@ -10,8 +10,9 @@ one physical hypothesis about where the replay's remaining errors come from:
   gives every GRASPA object graspsim's plastic, 0.8; the Franka fingertips' material is not
   recorded, and a harder pad than rubber would grip less.
 - ``board_stop``: each trial's hand stops where it meets the board instead of pressing its
-  fingers into it (:mod:`graspsim.physical.board`): with the camera offset 25% of the grasps put
-  a pad below the board, and the replay's stiff wrist pushes them there with up to 400 N.
+  fingers into it (:mod:`graspsim.physical.board`): at the shipped setup's poses the open hand's
+  lowest corner lies below the board for 27.8% of the grasps, and the replay's stiff wrist
+  pushes it there with up to 400 N.
 
 Every grasp of the table is replayed under GRASPA's stability protocol for every variant
 (``--trials`` trials, one seed); the figures per layout, and for each layout the variant (the
@@ -20,8 +21,8 @@ shipped one included) with the highest balanced accuracy there, scored on the ot
     .venv/bin/python experiments/graspa_ablations.py TABLE --trials 2 \\
         --out experiments/physical/graspa_ablations.json
 
-One JSON object: the variants, the per-layout figures of each, the choice per layout and its
-figures on the other layout.
+One JSON object: the variants, the per-layout figures of each (with their per-object
+records), the choice per layout and its figures on the other layout.
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -68,12 +68,12 @@ def main(argv=None) -> int:
 
     rows = read_trials(args.table).to_pylist()
     candidates = variants()
-    start = time.perf_counter()
-    figures = evaluate(candidates, rows, args.trials, args.seed, args.workers)
+    figures, seconds = evaluate(candidates, rows, args.trials, args.seed, args.workers,
+                                per_object=True)
     crossed = leave_one_layout_out(figures, sorted({str(r["layout"]) for r in rows}))
     record = {"variants": candidates, "trials": args.trials, "seed": args.seed,
               "per_variant": figures, "leave_one_layout_out": crossed,
-              "seconds": round(time.perf_counter() - start, 1)}
+              "seconds": round(seconds, 1)}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(record, indent=1) + "\n")
     print(json.dumps({"leave_one_layout_out": [{k: c[k] for k in (

@@ -67,9 +67,11 @@ def _one(row: dict, trials: int, seed: int, candidate: dict) -> dict:
     return {k: out[k] for k in ("trial_id", "sim_label", "sim_success_rate")}
 
 
-def evaluate(candidates: dict, rows: list[dict], trials: int, seed: int,
-             workers: int) -> dict:
-    """Replay every row under every candidate: ``{name: {layout: agreement figures}}``."""
+def evaluate(candidates: dict, rows: list[dict], trials: int, seed: int, workers: int,
+             per_object: bool = False) -> tuple[dict, float]:
+    """Replay every row under every candidate: ``({name: {layout: agreement figures}},
+    seconds)``, the seconds counted from after the objects are built; ``per_object`` keeps
+    each layout's per-object figures."""
     from graspsim.data.jobs import init_worker
     from graspsim.physical.compare import agreement
     from graspsim.physical.replay import ReplayError, build_object
@@ -86,6 +88,8 @@ def evaluate(candidates: dict, rows: list[dict], trials: int, seed: int,
     keep = ("trial_id", "layout", "object", "setup", "physical_success")
     layouts = sorted({str(r["layout"]) for r in rows})
     figures: dict[str, dict] = {}
+    dropped = ("per_planner", "reliability") + (() if per_object else ("per_object",))
+    start = time.perf_counter()
     with cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                 initializer=init_worker, initargs=(os.getpid(),)) as pool:
         for name, candidate in candidates.items():
@@ -98,12 +102,12 @@ def evaluate(candidates: dict, rows: list[dict], trials: int, seed: int,
                     for r in rows]
             figures[name] = {layout: {k: v for k, v in agreement(
                 [r for r in flat if r["layout"] == layout], "physical_success").items()
-                if k not in ("per_object", "per_planner", "reliability")}
+                if k not in dropped}
                 for layout in layouts}
             print(name, json.dumps({lay: round(f["balanced_accuracy"] or 0, 3)
                                     for lay, f in figures[name].items()}), file=sys.stderr,
                   flush=True)
-    return figures
+    return figures, time.perf_counter() - start
 
 
 def leave_one_layout_out(figures: dict, layouts: list[str]) -> list[dict]:
@@ -148,12 +152,11 @@ def main(argv=None) -> int:
                         "pose_noise": round(spread, 4) if noise_name != "noise_3mm" else noise,
                         "angle_noise": round(angle, 2), "pad_move_bound": bound}
     rows = read_trials(args.table).to_pylist()
-    start = time.perf_counter()
-    figures = evaluate(candidates, rows, args.trials, args.seed, args.workers)
+    figures, seconds = evaluate(candidates, rows, args.trials, args.seed, args.workers)
     crossed = leave_one_layout_out(figures, sorted({str(r["layout"]) for r in rows}))
     record = {"camera_error": error, "candidates": candidates, "trials": args.trials,
               "seed": args.seed, "per_candidate": figures, "leave_one_layout_out": crossed,
-              "seconds": round(time.perf_counter() - start, 1)}
+              "seconds": round(seconds, 1)}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(record, indent=1) + "\n")
     print(json.dumps({"leave_one_layout_out": [{k: c[k] for k in (

@@ -71,9 +71,38 @@ def test_the_back_off_is_the_depth_over_the_approachs_descent():
     assert moved[:3, :3] == pytest.approx(tilted[:3, :3])
     lowest = (tip @ moved[:3, :3].T)[:, 2].min() + moved[2, 3]
     assert lowest == pytest.approx(BOARD_MARGIN)
-    assert stop.back_off(_palm(0.060)) == 0.0  # clear of the board
-    assert stop.back_off(_palm(0.010, 89.0)) == 0.0  # an approach along the board: left as is
-    assert BoardStop(tip, most=0.01).back_off(_palm(0.040)) == 0.0  # further than the approach
+    assert stop.case(_palm(0.060)) == ("clear", 0.0)
+    # an approach nearly along the board (descent cos 84 deg = 0.105 and cos 85 deg = 0.087,
+    # either side of MIN_DESCENT): the tips 0.7 mm into the board, backing off 0.1 m would clear
+    wide = BoardStop(tip, most=1.0)
+    shallow = _palm(0.054 * np.cos(np.radians(84.0)) - 0.0007, 84.0)
+    assert wide.case(shallow)[0] == "stopped"
+    steeper = _palm(0.054 * np.cos(np.radians(85.0)) - 0.0007, 85.0)
+    assert wide.case(steeper) == ("not_descending", 0.0)
+    assert np.array_equal(wide(steeper), steeper)  # left as it is
+    assert BoardStop(tip, most=0.01).case(_palm(0.040)) == ("beyond_approach", 0.0)
+
+
+def test_each_trial_is_stopped_after_its_perturbation(flat_box):
+    from graspsim.physical.board import hand_corners
+    from graspsim.physical.replay import replay_runner
+    from graspsim.physical.stability import StabilityProtocol
+    from graspsim.sim import ShakeConfig
+    from graspsim.sim.rollout import perturbation
+
+    _, _, scene, grasp = _scene_and_grasp(flat_box, 0.0)
+    config = ShakeConfig.from_dict({"pose_noise": 0.003, "angle_noise": 5.0})
+    runner = replay_runner(scene, config, grasp, StabilityProtocol(), board_stop=True)
+    model, hand, palm = runner.grasp_model(grasp)
+    corners = hand_corners(scene, grasp)
+    at_grasp = runner.line.stop("approach") - 1
+    for i in range(4):
+        pert = perturbation(np.random.default_rng([0, i]), runner.config)
+        trial = runner.prepare(grasp, model, hand, palm, pert)
+        rot = pert["rotation"] @ palm[:3, :3]
+        lowest = (corners @ rot.T)[:, 2].min() + trial.palm_positions[at_grasp, 2]
+        assert lowest == pytest.approx(BOARD_MARGIN, abs=1e-9)  # the perturbed hand, stopped
+        assert trial.perturbation["reach_shift"] > 0.0
 
 
 def test_fingers_recorded_in_the_board_stop_on_it_and_lift_the_flat_box(flat_box):
@@ -162,3 +191,16 @@ def test_the_approach_push_is_measured_and_compare_stops_the_hand_on_request(fla
     assert compared["board_stop"] == pytest.approx(0.054 - 0.0466 + BOARD_MARGIN, abs=1e-4)
     assert compared["approach_board_force"] < 1.0
     assert "the hand stopping on the board" in (out / "report.md").read_text()
+
+
+def test_the_approach_cases_by_hand():
+    from graspsim.physical.job import approach_case
+
+    def row(on_object, on_board):
+        return {"approach_object_force": on_object, "approach_board_force": on_board}
+
+    assert approach_case(row(20.0, 0.0)) == "below_reflex"  # at the threshold, not past it
+    assert approach_case(row(3.0, 150.0)) == "on_board"
+    assert approach_case(row(60.0, 21.0)) == "on_object"
+    assert approach_case(row(30.0, 30.0)) == "on_object"  # a tie goes to the object
+    assert approach_case(row(None, None)) is None and approach_case({}) is None

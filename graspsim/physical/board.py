@@ -11,14 +11,15 @@ With :class:`BoardStop` each trial's hand (after its perturbation) is moved back
 approach axis until the lowest corner of its open hand lies :data:`BOARD_MARGIN` above the
 board, as an arm that stops there would. A hand whose approach does not point down (less than
 :data:`MIN_DESCENT` of its length) or that would have to back off further than ``most`` (the
-approach's own length) is left where it is. :func:`approach_contact` measures how hard a
-replay's hand pushes on the object and on the board before its pads close.
+approach's own length) is left where it is, and counted (:data:`BOARD_CASES`).
+:func:`approach_contact` measures how hard a replay's hand pushes on the object and on the board
+before its pads close.
 
 Measured on GRASPA's layouts 0 and 1 (``experiments/graspa_ablations.py``, the record in
 ``experiments/physical/graspa_ablations.json``, 2 trials per grasp): the stop raises layout 0's
 balanced accuracy from 0.627 to 0.639 and lowers layout 1's from 0.767 to 0.656, because the
-replay then lifts and holds the hammer, which the robot held in none of its 25 grasps. It is
-not the shipped default (``docs/physical.md``, "What was tried").
+replay then holds 64% of the hammer's grasps, which the robot held in none of its 25. It is not
+the shipped default (``docs/physical.md``, "What was tried").
 """
 
 from __future__ import annotations
@@ -53,29 +54,41 @@ def hand_corners(scene, grasp) -> np.ndarray:
     return np.concatenate(corners)
 
 
+#: What :class:`BoardStop` does with a pose: nothing (its hand is clear of the board), stops it,
+#: or leaves it in the board because its approach does not point down or because clearing the
+#: board would take more than the approach's length.
+BOARD_CASES = ("clear", "stopped", "not_descending", "beyond_approach")
+
+
 class BoardStop:
     """A callable that moves a commanded palm pose (4, 4 world; the board's top at z = 0) back
     along its approach axis (+z of the palm) to where the hand's lowest corner clears the board
     by ``margin``; ``corners`` from :func:`hand_corners`; ``most``: the farthest it backs off,
-    m. :meth:`back_off` gives the distance for a pose (0 when the pose is left as it is)."""
+    m. :meth:`case` says what it does with a pose (:data:`BOARD_CASES`) and how far it moves
+    it."""
 
     def __init__(self, corners: np.ndarray, margin: float = BOARD_MARGIN, most: float = 0.06):
         self.corners = np.asarray(corners, dtype=float)
         self.margin = float(margin)
         self.most = float(most)
 
-    def back_off(self, pose: np.ndarray) -> float:
-        """How far (m) the hand at ``pose`` moves back along its approach; 0 for a hand clear
-        of the board, one whose approach does not point down, or one that would go further
-        than ``most``."""
+    def case(self, pose: np.ndarray) -> tuple[str, float]:
+        """``(case, back_off)``: the :data:`BOARD_CASES` entry of the hand at ``pose`` and how
+        far (m) it moves back along its approach (0 unless "stopped")."""
         pose = np.asarray(pose, dtype=float)
         lowest = float((self.corners @ pose[:3, :3].T)[:, 2].min() + pose[2, 3])
         depth = self.margin - lowest
         descent = -float(pose[2, 2])
-        if depth <= 0.0 or descent < MIN_DESCENT:
-            return 0.0
+        if depth <= 0.0:
+            return "clear", 0.0
+        if descent < MIN_DESCENT:
+            return "not_descending", 0.0
         back = depth / descent
-        return back if back <= self.most else 0.0
+        return ("stopped", back) if back <= self.most else ("beyond_approach", 0.0)
+
+    def back_off(self, pose: np.ndarray) -> float:
+        """How far (m) the hand at ``pose`` moves back along its approach (:meth:`case`)."""
+        return self.case(pose)[1]
 
     def __call__(self, pose: np.ndarray) -> np.ndarray:
         out = np.array(pose, dtype=float)
@@ -84,16 +97,18 @@ class BoardStop:
 
 
 #: Franka's default collision threshold on the force at the hand, N (``franka_control``'s
-#: defaults in franka_ros: upper Cartesian force thresholds of 20 N along x, y and z). A real
-#: Panda stops itself with a reflex once the hand pushes harder on anything.
+#: defaults in franka_ros: upper Cartesian force thresholds of 20 N along x, y and z; whether
+#: GRASPA's server kept them is not recorded). Past it a Panda stops itself with a reflex.
 REFLEX_FORCE = 20.0
 
 
 def approach_contact(runner, grasp) -> dict | None:
-    """The largest total normal force (N) the object and the board (the table and any riser)
-    bear from the hand over the unperturbed trial's approach, before the pads close:
+    """The largest sum of contact normal forces (N) the object and the board (the table and any
+    riser) bear from the hand over the unperturbed trial's approach, before the pads close:
     ``{"object": N, "board": N}``; None when the start is invalid. A replay whose hand pushes
-    harder than :data:`REFLEX_FORCE` here is one a real Panda would not have made."""
+    harder than :data:`REFLEX_FORCE` here is one that a Panda with Franka's default collision
+    thresholds would likely have stopped (they bound each axis of the estimated external force
+    at the hand; this is the sum of the normals, a stand-in)."""
     trial = runner.nominal_trial(grasp)
     if trial.invalid:
         return None

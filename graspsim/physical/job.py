@@ -90,7 +90,8 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
     result = result or {}
     for key in ("sim_success_rate", "sim_label", "sim_grasped_rate", "sim_grasped",
                 "sim_label_seed2", "sim_stability", "shake_success_rate", "shake_label",
-                "table_shift", "pad_case", "pad_move", "board_stop", "approach_object_force",
+                "table_shift", "pad_case", "pad_move", "board_case", "board_stop",
+                "approach_object_force",
                 "approach_board_force", "settle_move", "settle_turn", "settle_at_rest"):
         out[key] = result.get(key)
     statuses = result.get("sim_statuses") or []
@@ -398,8 +399,8 @@ def protocol_markdown(summary: dict) -> list[str]:
              f"per replay, hand offset {settings.get('pose_offset', [0, 0, 0])} m, gripping "
              f"force {settings.get('grip_force') or 70} N per pad, pose noise "
              f"{settings.get('pose_noise')} m and {settings.get('angle_noise')} deg, the hand "
-             f"{'stopping on' if settings.get('board_stop') else 'driven as recorded into'} "
-             "the board.", "",
+             f"{'stopping on' if settings.get('board_stop') else 'not stopped at'} the board.",
+             "",
              "| layout | grasps | replayed | accuracy | balanced | AUROC | majority |",
              "|:---|---:|---:|---:|---:|---:|---:|"]
     lines += [f"| {r['layout']} | {r['n_grasps']} | {r['n_replayed']} | {_pct(r['accuracy'])} | "

@@ -271,14 +271,16 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
 
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
     "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift",
-    "pad_case", "pad_move", "board_stop", "approach_object_force", "approach_board_force",
+    "pad_case", "pad_move", "board_case", "board_stop", "approach_object_force",
+    "approach_board_force",
     "settle_move", "settle_turn", "settle_at_rest", "score"}``:
     the success rate and label of the whole protocol, the share of valid trials whose object was
     lifted with the hand (it failed, if at all, after the lift) and its label at the same
     threshold, the trials' statuses, the failed trials' failure modes
     (:data:`graspsim.sim.outcome.FAILURE_MODES`), the invalid and unstable trials' reasons, the
     z move of the object, the pad case and move (m; :mod:`graspsim.physical.clearance`), how far
-    (m) the unperturbed hand backs off from the board (None without ``board_stop``), the
+    (m) the unperturbed hand backs off from the board and its case
+    (:data:`graspsim.physical.board.BOARD_CASES`; None without ``board_stop``), the
     largest force (N) its approach puts on the object and on the board
     (:func:`graspsim.physical.board.approach_contact`; None unless ``scored``), how far
     (m) and how much (deg) the object moved coming to rest and whether it did
@@ -294,8 +296,8 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     scene = replay_scene(placed, config.scene, grip_force)
     grasp, pad_case, pad_move = replayed_grasp(placed, row, pad_bound)
     runner = replay_runner(scene, config, grasp, protocol, board_stop)
-    backed = None if runner.reach is None else \
-        runner.reach.back_off(scene.palm_pose(grasp.pose))
+    board_case, backed = (None, None) if runner.reach is None else \
+        runner.reach.case(scene.palm_pose(grasp.pose))
     pushed = approach_contact(runner, grasp) if scored else None
     result = runner.shake(grasp, trials, seed, with_closed=scored)
     valid = [o for o in result.trials if o.valid]
@@ -316,7 +318,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
             "sim_reasons": sorted({o.reason for o in result.trials
                                    if o.status in ("invalid", "unstable")}),
             "table_shift": placed.shift, "pad_case": pad_case, "pad_move": pad_move,
-            "board_stop": backed,
+            "board_case": board_case, "board_stop": backed,
             "approach_object_force": None if pushed is None else pushed["object"],
             "approach_board_force": None if pushed is None else pushed["board"],
             **_settle_record(placed.settled),

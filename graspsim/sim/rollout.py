@@ -125,7 +125,8 @@ class TrialRunner:
 
     ``reach``: None, or a callable that takes a trial's commanded palm pose at the grasp (4, 4
     world, after its perturbation) and gives the pose the hand actually stops at (a physical
-    replay's arm that stops on the board: :class:`graspsim.physical.board.BoardStop`)."""
+    replay's arm that stops on the board: :class:`graspsim.physical.board.BoardStop`); each
+    trial's perturbation record then holds how far it moved the hand, ``reach_shift`` (m)."""
 
     reach = None
 
@@ -179,10 +180,12 @@ class TrialRunner:
         pose = palm.copy()
         pose[:3, :3] = pert["rotation"] @ palm[:3, :3]
         pose[:3, 3] += pert["offset"]
-        if self.reach is not None:
-            pose = self.reach(pose)
         record = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                   for k, v in pert.items() if k != "rotation"}
+        if self.reach is not None:
+            reached = self.reach(pose)
+            record["reach_shift"] = float(np.linalg.norm(reached[:3, 3] - pose[:3, 3]))
+            pose = reached
         if pose[2, 3] < 0.0:
             return PreparedTrial(trial_model, None, None, None, record,
                                  "the palm is below the table top")
