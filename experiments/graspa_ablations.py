@@ -28,13 +28,12 @@ records), the choice per layout and its figures on the other layout.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from graspa_calibration import evaluate, leave_one_layout_out  # noqa: E402
+from graspa_calibration import evaluate, leave_one_layout_out, write_record  # noqa: E402
 
 
 def variants() -> dict[str, dict]:
@@ -74,11 +73,7 @@ def main(argv=None) -> int:
     record = {"variants": candidates, "trials": args.trials, "seed": args.seed,
               "per_variant": figures, "leave_one_layout_out": crossed,
               "seconds": round(seconds, 1)}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(record, indent=1) + "\n")
-    print(json.dumps({"leave_one_layout_out": [{k: c[k] for k in (
-        "fit_on", "chosen", "report_on", "accuracy", "balanced_accuracy", "auroc")}
-        for c in crossed]}))
+    write_record(args.out, record)
     return 0
 
 

@@ -123,6 +123,15 @@ def leave_one_layout_out(figures: dict, layouts: list[str]) -> list[dict]:
     return crossed
 
 
+def write_record(path: Path, record: dict) -> None:
+    """Write ``record`` to ``path`` as indented JSON and print its leave-one-layout-out lines."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    print(json.dumps({"leave_one_layout_out": [{k: c[k] for k in (
+        "fit_on", "chosen", "report_on", "accuracy", "balanced_accuracy", "auroc")}
+        for c in record["leave_one_layout_out"]]}))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("table", type=Path)
@@ -157,11 +166,7 @@ def main(argv=None) -> int:
     record = {"camera_error": error, "candidates": candidates, "trials": args.trials,
               "seed": args.seed, "per_candidate": figures, "leave_one_layout_out": crossed,
               "seconds": round(seconds, 1)}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(record, indent=1) + "\n")
-    print(json.dumps({"leave_one_layout_out": [{k: c[k] for k in (
-        "fit_on", "chosen", "report_on", "accuracy", "balanced_accuracy", "auroc")}
-        for c in crossed]}))
+    write_record(args.out, record)
     return 0
 
 
