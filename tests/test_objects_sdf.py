@@ -71,7 +71,8 @@ def test_grids_are_built_once_into_the_folder_or_else_the_user_cache(tmp_path, m
     assert load_grids(tmp_path / CACHE_FILE)[0] == grid_key(mesh)
     again, cached = load_or_build_grids(mesh, tmp_path, "block")
     assert cached
-    np.testing.assert_allclose(again["fine"].values, grids["fine"].values, atol=1e-5)
+    for name in ("fine", "far"):  # built or read, the same grids: the same scores either way
+        np.testing.assert_array_equal(again[name].values, grids[name].values)
     assert sdf.refresh_grids(mesh, tmp_path, "block")
     # no folder (or none that can be written): the user cache, keyed by name and key
     assert sdf.grid_cache_dir() == tmp_path / "cache" / "sdf"

@@ -243,7 +243,8 @@ def load_or_build_grids(mesh: trimesh.Trimesh, folder: Path | None, name: str = 
                         ) -> tuple[dict[str, SignedDistanceGrid] | None, bool]:
     """The grids of ``mesh`` from the first of :func:`grid_files` whose key matches, else built
     and written to the first of them that can be written (atomically; none writable: kept in
-    memory only). Returns (grids, cached); with ``read=False`` a matching file is only checked,
+    memory only), returned as the file holds them (quantized), so that built and read grids are
+    the same. Returns (grids, cached); with ``read=False`` a matching file is only checked,
     and grids is None when it was there. exact : a callable giving the mesh's MeshDistance,
     called only when the grids are built (so a caller that needs one anyway builds it once)."""
     key = grid_key(mesh)
@@ -252,7 +253,10 @@ def load_or_build_grids(mesh: trimesh.Trimesh, folder: Path | None, name: str = 
         grids = _stored(path, key, read)
         if grids is not None:
             return (grids if read else None), True
-    grids = build_grids(mesh, exact() if exact is not None else None)
+    # as stored (quantized to GRID_QUANTUM): a process that builds the grids then gives the same
+    # distances, and so the same energies, as every later one that reads them
+    grids = {k: SignedDistanceGrid.from_arrays(*g.to_arrays()) for k, g in
+             build_grids(mesh, exact() if exact is not None else None).items()}
     for path in paths:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
