@@ -2,7 +2,8 @@
 
 A recorded grasp pose may put the open fingers into the board (GRASPA's Panda, at the replay's
 poses: the open hand's lowest corner below it for 17.6% of the 335 grasps as recorded, down to
-16.1 mm, and for 27.8% with the setup's camera offset, down to 27.0 mm). graspsim's replay
+16.1 mm, and for 27.8% at the shipped setup's poses, the camera offset and the pad rule
+applied, down to 27.0 mm). graspsim's replay
 drives the wrist to the pose with a stiff servo (up to 400 N), so those fingers press on the
 board, where the pads may not slide closed. A real arm does not do that: the benchmark's Panda
 grasp server moves along a Cartesian path that MoveIt checks against a table box, and the arm

@@ -91,8 +91,8 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
     for key in ("sim_success_rate", "sim_label", "sim_grasped_rate", "sim_grasped",
                 "sim_label_seed2", "sim_stability", "shake_success_rate", "shake_label",
                 "table_shift", "pad_case", "pad_move", "board_case", "board_stop",
-                "approach_object_force",
-                "approach_board_force", "settle_move", "settle_turn", "settle_at_rest"):
+                "approach_object_force", "approach_board_force", "settle_move", "settle_turn",
+                "settle_at_rest"):
         out[key] = result.get(key)
     statuses = result.get("sim_statuses") or []
     modes = result.get("sim_failure_modes") or []
@@ -339,17 +339,21 @@ def trust_section(flat: list[dict], n_splits: int = TRUST_SPLITS) -> dict:
             len(replayed) - len(done), "n_splits": n_splits, "records": records}
 
 
+def case_table(cases: list[dict]) -> list[str]:
+    """A report table of cases (:func:`_case_figures` records with their ``case``)."""
+    return ["| case | grasps | replayed | accuracy | physical rate | simulated rate |",
+            "|:---|---:|---:|---:|---:|---:|",
+            *(f"| {c['case']} | {c['n_grasps']} | {c['n_replayed']} | {_pct(c['accuracy'])} | "
+              f"{_pct(c['physical_rate'])} | {_pct(c['simulated_rate'])} |" for c in cases), ""]
+
+
 def approach_markdown(cases: list[dict]) -> list[str]:
     """The report's table of :func:`approach_case`."""
     if not cases:
         return []
     return ["The hand pushing before its pads close, over the unperturbed approach "
             "(`graspsim.physical.board`; a real Panda stops itself past 20 N, Franka's default "
-            "collision threshold):", "",
-            "| case | grasps | replayed | accuracy | physical rate | simulated rate |",
-            "|:---|---:|---:|---:|---:|---:|",
-            *(f"| {c['case']} | {c['n_grasps']} | {c['n_replayed']} | {_pct(c['accuracy'])} | "
-              f"{_pct(c['physical_rate'])} | {_pct(c['simulated_rate'])} |" for c in cases), ""]
+            "collision threshold):", "", *case_table(cases)]
 
 
 def gallery_markdown(gallery: dict) -> list[str]:
@@ -465,11 +469,7 @@ def report_markdown(summary: dict) -> str:
               "hand moves along its closing axis where a move of at most "
               f"{1000 * summary['settings'].get('pad_move_bound', 0):.1f} mm clears both pads):",
               "",
-              "| case | grasps | replayed | accuracy | physical rate | simulated rate |",
-              "|:---|---:|---:|---:|---:|---:|",
-              *(f"| {c['case']} | {c['n_grasps']} | {c['n_replayed']} | {_pct(c['accuracy'])} | "
-                f"{_pct(c['physical_rate'])} | {_pct(c['simulated_rate'])} |"
-                for c in summary.get("pad_cases", [])), "",
+              *case_table(summary.get("pad_cases", [])),
               *approach_markdown(summary.get("approach_cases", [])),
               *gallery_markdown(summary.get("gallery") or {}),
               *trust_markdown(summary.get("trust") or {}),

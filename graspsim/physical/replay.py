@@ -272,8 +272,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
     Returns ``{"trial_id", "sim_success_rate", "sim_label", "sim_grasped_rate",
     "sim_grasped", "sim_statuses", "sim_failure_modes", "sim_reasons", "table_shift",
     "pad_case", "pad_move", "board_case", "board_stop", "approach_object_force",
-    "approach_board_force",
-    "settle_move", "settle_turn", "settle_at_rest", "score"}``:
+    "approach_board_force", "settle_move", "settle_turn", "settle_at_rest", "score"}``:
     the success rate and label of the whole protocol, the share of valid trials whose object was
     lifted with the hand (it failed, if at all, after the lift) and its label at the same
     threshold, the trials' statuses, the failed trials' failure modes
