@@ -6,10 +6,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 from graspsim.errors import ConfigError, check_field_types, refuse_unknown_keys
 from graspsim.schema import SUCCESS_THRESHOLD
 from graspsim.sim.scene import SceneSettings
+
+#: What can step the labelled trials ([shake] backend).
+BACKENDS = ("mujoco", "warp")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,6 +65,13 @@ class ShakeConfig:
     give (:func:`graspsim.schema.label_settled`). The label is the one all the trials would
     give; the recorded success rate, over the trials run, is not (a grasp that always holds
     stops at 8 of 10 and records 8/8), so it is off by default.
+
+    ``backend``: what steps the labelled trials: ``"mujoco"`` (MuJoCo's C library through
+    ``mujoco.rollout``, float64; the default) or ``"warp"`` (MuJoCo Warp: every trial of a
+    chunk of grasps one world of a batch, float32, :mod:`graspsim.sim.warp_batch`; needs the
+    ``gpu`` extra). Sampling, the nominal closing the scores read and ``nominal_trial`` stay on
+    MuJoCo's C library either way. ``warp_device``: Warp's device for ``"warp"``: ``"cuda"``
+    (or ``"cuda:N"``), or ``"cpu"`` (Warp's CPU device: slow, for tests and debugging).
     """
 
     backoff: float = 0.06
@@ -90,11 +101,20 @@ class ShakeConfig:
     scene: SceneSettings = SceneSettings()
     nominal_trial: bool = False
     sequential_decision: bool = False
+    backend: str = "mujoco"
+    warp_device: str = "cuda"
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if f.name == "shake_axes":
+            if f.name == "backend":
+                if value not in BACKENDS:
+                    raise ConfigError(f"backend must be one of {list(BACKENDS)}, got {value!r}")
+            elif f.name == "warp_device":
+                if not isinstance(value, str) or not re.fullmatch(r"cpu|cuda(:\d+)?", value):
+                    raise ConfigError(f"warp_device must be \"cuda\", \"cuda:N\" or \"cpu\", got "
+                                      f"{value!r}")
+            elif f.name == "shake_axes":
                 if not all(a in ("x", "y", "z") for a in value):
                     raise ConfigError(f"shake_axes must be a list of 'x', 'y', 'z', got {value!r}")
                 object.__setattr__(self, "shake_axes", tuple(value))
@@ -115,6 +135,10 @@ class ShakeConfig:
             raise ConfigError("close_time and shake_frequency must be > 0")
         if self.mass_scale <= 0 or self.friction_scale <= 0:
             raise ConfigError("mass_scale and friction_scale must be > 0")
+        if self.backend == "warp" and self.sequential_decision:
+            raise ConfigError("sequential_decision stops a grasp's trials early to save CPU time; "
+                              "backend = \"warp\" runs every trial of a batch at once: turn one "
+                              "of them off")
 
     @classmethod
     def from_dict(cls, data: dict) -> ShakeConfig:
@@ -143,13 +167,18 @@ class ShakeConfig:
         return cls.from_dict({"preset": name, **overrides})
 
     def to_dict(self) -> dict:
-        """Plain values; ``nominal_trial`` and ``sequential_decision`` only when on, so configs
-        without them keep their hash."""
+        """Plain values; ``nominal_trial`` and ``sequential_decision`` only when on, ``backend``
+        and ``warp_device`` only when not the defaults, so configs without them keep their
+        hash."""
         out = dataclasses.asdict(self)
         out["shake_axes"] = list(self.shake_axes)
         for key in ("nominal_trial", "sequential_decision"):
             if not out[key]:
                 del out[key]
+        if out["backend"] == "mujoco":
+            del out["backend"]
+        if out["warp_device"] == "cuda":
+            del out["warp_device"]
         return out
 
 

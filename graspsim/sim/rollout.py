@@ -52,6 +52,7 @@ class ShakeResult:
     config: ShakeConfig
     seconds: float
     nominal: TrialOutcome | None = None  # the unperturbed trial ([shake] nominal_trial)
+    backend: str = "mujoco"  # what stepped the labelled trials ([shake] backend)
 
     @property
     def statuses(self) -> dict[str, int]:
@@ -71,6 +72,7 @@ class ShakeResult:
             "statuses": self.statuses,
             "seed": self.seed,
             "seconds": round(self.seconds, 3),
+            "backend": self.backend,
             **({"nominal": self.nominal.to_dict()} if self.nominal is not None else {}),
             "closed": self.closed.to_dict() if self.closed is not None else None,
             "config": self.config.to_dict(),
@@ -129,6 +131,8 @@ class TrialRunner:
     trial's perturbation record then holds how far it moved the hand, ``reach_shift`` (m)."""
 
     reach = None
+    #: What steps the labelled trials (:class:`graspsim.sim.warp_runner.WarpTrialRunner`: warp).
+    backend = "mujoco"
 
     def __init__(self, scene: ShakeScene, config: ShakeConfig):
         self.scene = scene
@@ -407,7 +411,7 @@ class TrialRunner:
         rate = sum(o.success for o in valid) / len(valid) if valid else None
         label = None if rate is None else bool(held(rate, self.config.success_threshold))
         return ShakeResult(grasp, outcomes, rate, label, closed, seed, self.config,
-                           time.perf_counter() - start, nominal)
+                           time.perf_counter() - start, nominal, self.backend)
 
 
 def _warnings_of(datas: list[mujoco.MjData]) -> dict[str, int]:
@@ -426,10 +430,12 @@ def shake(grasp: Grasp, trials: int = 10, seed: int = 0, config: ShakeConfig | N
     (rate >= config.success_threshold), and the nominal closed-hand state. The same seed gives
     the same outcomes. Raises GraspError / UnknownObjectError for a grasp that cannot be run.
     """
+    from graspsim.sim.warp_runner import trial_runner
+
     config = config or ShakeConfig()
     check_grasp(grasp)
     scene = shake_scene(grasp.object, config.scene, grasp.hand)
-    return TrialRunner(scene, config).shake(grasp, trials, seed, nthread)
+    return trial_runner(scene, config).shake(grasp, trials, seed, nthread)
 
 
 def close_grasp(grasp: Grasp, config: ShakeConfig | None = None) -> ClosedGrasp | None:
