@@ -61,6 +61,30 @@ def add_config(parser, help: str, *, required: bool = False, metavar: str | None
                         help=help + " (a file, or a shipped config's name: quick, thesis, ...)")
 
 
+def add_backend(parser) -> None:
+    """``--backend mujoco|warp`` and ``--warp-device DEVICE``: what steps the shake trials
+    (``[shake] backend`` / ``warp_device``; None: the config's)."""
+    from graspsim.sim.config import BACKENDS
+
+    parser.add_argument("--backend", choices=BACKENDS, default=None,
+                        help="what steps the shake trials: mujoco (MuJoCo's C library, the "
+                        "default) or warp (MuJoCo Warp batches on a GPU; graspsim's gpu extra); "
+                        "sets [shake] backend")
+    parser.add_argument("--warp-device", default=None, metavar="DEVICE",
+                        help="Warp's device for --backend warp: cuda (default), cuda:N, or cpu "
+                        "(slow: tests and debugging); sets [shake] warp_device")
+
+
+def backend_changes(args) -> dict:
+    """The [shake] settings ``--backend`` / ``--warp-device`` set ({} when neither)."""
+    out = {}
+    if getattr(args, "backend", None) is not None:
+        out["backend"] = args.backend
+    if getattr(args, "warp_device", None) is not None:
+        out["warp_device"] = args.warp_device
+    return out
+
+
 def add_json(parser, help: str = "print JSON") -> None:
     """``--json``: print the result as JSON on stdout instead of text."""
     parser.add_argument("--json", action="store_true", help=help)

@@ -13,7 +13,16 @@ import json
 import signal
 import sys
 
-from graspsim.cli.common import add_command, add_config, add_json, add_out, add_quiet, add_workers
+from graspsim.cli.common import (
+    add_backend,
+    add_command,
+    add_config,
+    add_json,
+    add_out,
+    add_quiet,
+    add_workers,
+    backend_changes,
+)
 from graspsim.errors import ConfigError
 
 
@@ -34,6 +43,7 @@ def register(subparsers) -> None:
                    "the other [plan] keys configure it)")
     p.add_argument("--overwrite", action="store_true",
                    help="delete a dataset of another config in --out instead of refusing")
+    add_backend(p)
     add_quiet(p, "no progress line")
     add_json(p, "print the summary as JSON on stdout")
 
@@ -66,6 +76,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
               file=sys.stderr)
     source = str(args.config) + (f" --plan-tests {args.plan_tests}"
                                  if args.plan_tests is not None else "")
+    if backend_changes(args):
+        config = config.replace_shake(**backend_changes(args))
+        source += "".join(f" --{k.replace('_', '-')} {v}" for k, v in backend_changes(args).items())
     previous = signal.signal(signal.SIGTERM, _interrupt)  # a batch system's stop: as Ctrl-C
     try:
         result = generate(config, args.out, workers=args.workers, scheduler=args.scheduler,

@@ -12,7 +12,16 @@ import argparse
 import json
 import sys
 
-from graspsim.cli.common import add_command, add_config, add_json, add_out, add_quiet, add_workers
+from graspsim.cli.common import (
+    add_backend,
+    add_command,
+    add_config,
+    add_json,
+    add_out,
+    add_quiet,
+    add_workers,
+    backend_changes,
+)
 
 
 def register(subparsers) -> None:
@@ -32,6 +41,7 @@ def register(subparsers) -> None:
             metavar="DIR")
     add_workers(parser, "worker processes for the dataset and the experiment (default: one per "
                 "core for the dataset, the config's n_jobs for the experiment)", metavar="N")
+    add_backend(parser)
     add_quiet(parser, "no progress lines")
     add_json(parser, 'print {"out", "files", "findings", "seconds"} as JSON on stdout')
 
@@ -42,7 +52,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     try:
         result = reproduce(args.out, args.config, quick=args.quick, workers=args.workers,
-                           progress=not args.quiet)
+                           progress=not args.quiet, shake=backend_changes(args))
     except KeyboardInterrupt:
         print(f"graspsim: interrupted; the grasps generated so far are saved in "
               f"{args.out / 'dataset'}: run the same command again to resume", file=sys.stderr)

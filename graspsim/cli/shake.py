@@ -7,14 +7,17 @@ Close the hand on the object, lift it 0.15 m and shake it (+-5 cm along x, y, z 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
 from graspsim.cli.common import (
+    add_backend,
     add_command,
     add_config,
     add_grasp_arguments,
     add_json,
+    backend_changes,
     grasp_from_args,
 )
 from graspsim.errors import ConfigError
@@ -31,6 +34,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations (default 0)")
     add_config(p, "TOML file with shake settings (a [shake] table or top-level keys)")
     p.add_argument("--threads", type=int, default=None, help="C threads (default: all cores)")
+    add_backend(p)
     add_json(p)
 
 
@@ -51,8 +55,11 @@ def cmd_shake(args: argparse.Namespace) -> int:
     if args.trials < 1:
         raise ConfigError("--trials must be at least 1")
     grasp = grasp_from_args(args)
-    result = shake(grasp, trials=args.trials, seed=args.seed,
-                   config=load_shake_config(args.config), nthread=args.threads)
+    config = load_shake_config(args.config)
+    if backend_changes(args):
+        config = dataclasses.replace(config, **backend_changes(args))
+    result = shake(grasp, trials=args.trials, seed=args.seed, config=config,
+                   nthread=args.threads)
     if args.json:
         out = result.to_dict()
         out.pop("config")

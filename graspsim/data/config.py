@@ -239,6 +239,12 @@ class GenerateConfig:
         return dataclasses.replace(self, plan=dataclasses.replace(self.plan, **changes)) \
             .check_known()
 
+    def replace_shake(self, **changes) -> GenerateConfig:
+        """A copy with some [shake] settings changed (``backend=``, ``warp_device=``: the
+        command line's ``--backend`` / ``--warp-device``), checked again."""
+        return dataclasses.replace(self, shake=dataclasses.replace(self.shake, **changes)) \
+            .check_known()
+
     def check_known(self) -> GenerateConfig:
         """Check every name against its registry (:meth:`DatasetSettings.check_known`,
         :meth:`PlanSettings.check_known`); returns the config, ConfigError with the fix."""

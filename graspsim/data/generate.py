@@ -58,6 +58,11 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
     Raises DatasetDirError (a GraspsimError) for an output directory it may not write.
     KeyboardInterrupt stops the job after saving what is done (rerun to resume).
 
+    With ``[shake] backend = "warp"`` the pool (or cluster) samples and scores and MuJoCo Warp
+    shakes in batches (:class:`graspsim.data.warp_jobs.WarpExecutor`); the manifest's
+    provenance then records mujoco-warp's and warp's versions, the device and the batch sizing
+    (``provenance.shake_backend``).
+
     With ``[plan] tests`` every grasp is scored and only the grasps the test planner picks are
     shaken (:mod:`graspsim.data.planned`); ``new`` then counts the grasps scored by this run.
     """
@@ -75,6 +80,10 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
         for warning in store.warnings:
             bar.note(f"graspsim: warning: {warning}")
         executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
+        if config.shake.backend == "warp":  # the CPU pool scores, Warp shakes in batches
+            from graspsim.data.warp_jobs import WarpExecutor
+
+            executor = WarpExecutor(executor, config.shake.warp_device)
         description = executor.description
         plan = None
         try:
@@ -97,6 +106,9 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
                             lambda total, done: Progress(total, done, stream=stream,
                                                          enabled=progress, label="shake"),
                             config.plan, config.dataset.seed, checkpoint_seconds)
+                    if hasattr(executor, "provenance"):  # the Warp executor's versions, device
+                        store.manifest.setdefault("provenance", {})["shake_backend"] = \
+                            executor.provenance()
         finally:
             bar.close()
             summary = summarize(store.records.values(), config.dataset.objects)

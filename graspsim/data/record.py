@@ -141,6 +141,8 @@ _COLUMNS: list[tuple] = [
      "certify (null when every grasp is shaken)"),
     ("test_batch", INT, "", "planned datasets: the test planner's batch, from 0 (null when every "
      "grasp is shaken)"),
+    ("shake_backend", STRING, "", "what stepped the trials: mujoco (MuJoCo's C library) or warp "
+     "(MuJoCo Warp; [shake] backend); null when not shaken"),
     ("sample_seconds", FLOAT, "s", "wall time sampling the grasp"),
     ("score_seconds", FLOAT, "s", "wall time scoring the grasp"),
     ("shake_seconds", FLOAT, "s", "wall time of the shake trials (and of the nominal trial with "
@@ -165,7 +167,7 @@ NULLABLE_WHEN_OK = ("trial_slip_close_translation", "trial_slip_close_rotation",
                     "nominal_status", "nominal_held")
 #: Columns of the shake trials (null in an "untested" record).
 SHAKE_COLUMNS = ("n_trials", *(f"n_{s}" for s in TRIAL_STATUSES), "success_rate", "label",
-                 *TRIAL_COLUMNS, "nominal_status", "nominal_held")
+                 *TRIAL_COLUMNS, "nominal_status", "nominal_held", "shake_backend")
 
 
 def schema(metadata: dict[str, str] | None = None) -> pa.Schema:
@@ -276,6 +278,7 @@ def _shake_fields(result) -> dict:
     out["trial_friction_factor"] = [_num(p.get("friction_factor")) for p in perts]
     out["trial_shake_phases"] = [[_num(v) for v in (p.get("shake_phases") or [])]
                                  for p in perts]
+    out["shake_backend"] = result.backend
     if result.nominal is not None:  # only with [shake] nominal_trial: other records keep keys
         out["nominal_status"] = result.nominal.status
         out["nominal_held"] = 1.0 if result.nominal.status == "success" else 0.0
@@ -311,6 +314,17 @@ def grasp_record(task, sampled, scored, result, runner, timings: dict) -> dict:
         status, reason = _shake_status(result)
     return {**_identity(task, status, reason), **_sampled_fields(sampled, runner),
             **scores, **_shake_fields(result), **_timings(timings)}
+
+
+def shaken_record(scored: dict, result, shake_seconds: float) -> dict:
+    """What :func:`grasp_record` gives, from the grasp's "score" record (:func:`untested_record`)
+    and its trials shaken apart (the Warp executor, :mod:`graspsim.data.warp_jobs`): status ok
+    or unlabelled, or the scored record's error when a score was not finite."""
+    status, reason = scored["status"], scored["reason"]
+    if status == "untested":
+        status, reason = _shake_status(result)
+    return {**scored, "status": status, "reason": reason, **_shake_fields(result),
+            "shake_seconds": _num(shake_seconds)}
 
 
 def untested_record(task, sampled, scored, runner, timings: dict) -> dict:

@@ -155,7 +155,8 @@ class ReproduceResult:
 
 
 def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool = False,
-              workers: int | None = None, progress: bool = True, stream=None) -> ReproduceResult:
+              workers: int | None = None, progress: bool = True, stream=None,
+              shake: dict | None = None) -> ReproduceResult:
     """Build the objects, generate (or reuse) ``out/dataset``, run the experiment, write the
     figures, tables, findings and ``report.md`` into ``out``. See the module docstring.
 
@@ -178,6 +179,9 @@ def reproduce(out: str | Path, config: str | Path | None = None, *, quick: bool 
 
     started = time.perf_counter()
     settings = load_settings(config, quick=quick, workers=workers)
+    if shake:  # --backend / --warp-device: [shake] settings of the generation
+        settings = dataclasses.replace(settings,
+                                       generate=settings.generate.replace_shake(**shake))
     out = check_out_dir(out)
     log = StageLog(stream, progress)
     names = settings.generate.dataset.objects
