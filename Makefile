@@ -3,6 +3,7 @@
 #   make test  create .venv if missing, install graspsim, run the test suite
 #   make docs  build the documentation into site/ (strict)
 #   make dist  build the sdist, then the wheel from it, into dist/ (DIST=DIR elsewhere)
+#   make install-gpu  add the gpu extra (MuJoCo Warp, requirements-gpu.lock) to .venv
 # The install is the lock's: requirements.lock holds the exact versions (with hashes) of every
 # package the tests and `make run` were verified with; pyproject.toml keeps ranges for people who
 # use graspsim as a library. `make lock` refreshes the lock and says which pinned outputs moved.
@@ -11,6 +12,11 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 LOCK   := requirements.lock
+# The gpu extra ([shake] backend = "warp"), locked on top of LOCK: `make install` leaves it out,
+# `make install-gpu` adds it; `make test` adds it too, so the Warp tests (on Warp's CPU device)
+# run in CI instead of skipping.
+GPU_LOCK  := requirements-gpu.lock
+GPU_STAMP := $(VENV)/.installed-gpu
 # The lock's maintainer tool, in its own environment (not part of graspsim's).
 LOCK_VENV  := .venv-lock
 PIP_TOOLS  := pip-tools==7.6.2
@@ -20,7 +26,7 @@ LOCK_ARGS  ?= --upgrade
 # Offscreen rendering without a display (figures, graspsim render): Mesa's EGL, no GPU needed.
 export MUJOCO_GL ?= egl
 
-.PHONY: run test install lock pin lint docs dist clean
+.PHONY: run test install install-gpu lock lock-gpu pin lint docs dist clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -39,10 +45,17 @@ $(STAMP): $(PY) pyproject.toml $(LOCK)
 
 install: $(STAMP)
 
+$(GPU_STAMP): $(STAMP) $(GPU_LOCK)
+	$(PY) -m pip install --quiet --require-hashes -r $(GPU_LOCK)
+	$(PY) -m pip check
+	touch $(GPU_STAMP)
+
+install-gpu: $(GPU_STAMP)
+
 run: $(STAMP)
 	$(VENV)/bin/graspsim reproduce --config experiments/thesis.toml --out runs/thesis
 
-test: $(STAMP)
+test: $(STAMP) $(GPU_STAMP)
 	$(PY) -m pytest -q -n 2 --durations=15 -rs
 
 lock:
@@ -54,6 +67,15 @@ lock:
 		--output-file=$(LOCK) requirements-build.in pyproject.toml
 	$(MAKE) install
 	$(PY) tests/data/pinned/make_pinned.py --check
+
+# The gpu extra's lock, on top of LOCK (requirements-gpu.in: -c requirements.lock).
+lock-gpu:
+	test -x $(LOCK_VENV)/bin/pip-compile || \
+		{ $(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS); }
+	$(LOCK_VENV)/bin/pip-compile --quiet --upgrade --generate-hashes --allow-unsafe \
+		--strip-extras --no-emit-index-url --no-emit-find-links \
+		--output-file=$(GPU_LOCK) requirements-gpu.in
+	$(MAKE) install-gpu
 
 # Re-pin the pinned outputs (tests/data/pinned) in this environment: only for a deliberate change.
 pin: $(STAMP)
