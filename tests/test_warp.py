@@ -171,7 +171,7 @@ def test_warp_generation_writes_rows_and_provenance_that_say_so(tmp_path):
     assert manifest["config"]["shake"]["backend"] == "warp"
 
 
-def test_asking_for_cuda_without_a_gpu_names_the_fix(capsys):
+def test_asking_for_cuda_without_a_gpu_names_the_fix(capsys, tmp_path):
     wp, _ = load("cpu")
     if wp.is_cuda_available():
         pytest.skip("this machine has a CUDA device: the no-GPU error cannot be seen here")
@@ -182,6 +182,12 @@ def test_asking_for_cuda_without_a_gpu_names_the_fix(capsys):
     assert code != 0
     err = capsys.readouterr().err
     assert "no CUDA device" in err and "backend = \"mujoco\"" in err
+    # generate and reproduce refuse before writing anything
+    for command in (["generate", "--config", "quick"], ["reproduce", "--quick"]):
+        out = tmp_path / command[0]
+        assert main([*command, "--out", str(out), "--backend", "warp", "--quiet"]) != 0
+        assert "no CUDA device" in capsys.readouterr().err
+        assert not (out / "dataset").exists() and not (out / "_manifest.json").exists()
 
 
 def test_without_the_extra_the_error_names_it(monkeypatch):

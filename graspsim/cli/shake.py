@@ -50,7 +50,7 @@ def load_shake_config(path: Path | None):
 
 def cmd_shake(args: argparse.Namespace) -> int:
     """Shake the grasp in perturbed trials and print each trial and the label (or JSON)."""
-    from graspsim.sim.rollout import shake
+    from graspsim.sim.trials import shake
 
     if args.trials < 1:
         raise ConfigError("--trials must be at least 1")

@@ -68,6 +68,10 @@ def generate(config: GenerateConfig, out: str | Path, *, workers: int | None = N
     """
     start = time.perf_counter()
     config.check_known()  # a config built in code: its names against the registries first
+    if config.shake.backend == "warp":  # no extra or no GPU: say so before writing anything
+        from graspsim.sim.warp_batch import load
+
+        load(config.shake.warp_device)
     planned = config.plan.enabled
     with DatasetStore.open(out, config, overwrite=overwrite,
                            config_source=config_source) as store:

@@ -132,10 +132,12 @@ def _worker_state(task: Task):
         cache = _local.cache = {}
     key = (task.object, task.shake, task.sampler, task.hand)
     if key not in cache:
-        from graspsim.sim import TrialRunner, shake_scene
+        from graspsim.sim import shake_scene, trial_runner
         from graspsim.sim.sampling import grasp_sampler
 
-        runner = TrialRunner(shake_scene(task.object, task.shake.scene, task.hand), task.shake)
+        # the config's backend: a Warp runner samples on the C path like the other, and shakes
+        # a "full" task's trials as one batch (the Warp executor batches many grasps instead)
+        runner = trial_runner(shake_scene(task.object, task.shake.scene, task.hand), task.shake)
         cache[key] = (runner, grasp_sampler(runner, task.sampler))
     return cache[key]
 

@@ -11,8 +11,9 @@ from graspsim.sim.grasp import (
     reference_grasps,
 )
 from graspsim.sim.outcome import TrialOutcome
-from graspsim.sim.rollout import ShakeResult, TrialRunner, close_grasp, shake
+from graspsim.sim.rollout import ShakeResult, TrialRunner
 from graspsim.sim.scene import SceneSettings, ShakeScene, shake_scene
+from graspsim.sim.trials import close_grasp, shake, trial_runner
 
 __all__ = [
     "ClosedGrasp",
@@ -31,4 +32,5 @@ __all__ = [
     "reference_grasps",
     "shake",
     "shake_scene",
+    "trial_runner",
 ]

@@ -21,9 +21,9 @@ from graspsim.schema import TRIAL_STATUSES, held, label_settled
 from graspsim.sim.closed import ClosedGrasp, read_closed_grasp
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.contacts import hand_contacts
-from graspsim.sim.grasp import Grasp, GraspError, check_grasp
+from graspsim.sim.grasp import Grasp, GraspError
 from graspsim.sim.outcome import TrialOutcome, judge_trial
-from graspsim.sim.scene import ShakeScene, shake_scene
+from graspsim.sim.scene import ShakeScene
 from graspsim.sim.trajectory import palm_trajectory, perturbation, timeline
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -420,28 +420,3 @@ def _warnings_of(datas: list[mujoco.MjData]) -> dict[str, int]:
         for k, v in _warnings(d).items():
             total[k] = total.get(k, 0) + v
     return total
-
-
-def shake(grasp: Grasp, trials: int = 10, seed: int = 0, config: ShakeConfig | None = None,
-          nthread: int | None = None) -> ShakeResult:
-    """Run ``trials`` perturbed grasp-and-shake trials of ``grasp``.
-
-    Returns per-trial outcomes and diagnostics, the success rate over valid trials, the label
-    (rate >= config.success_threshold), and the nominal closed-hand state. The same seed gives
-    the same outcomes. Raises GraspError / UnknownObjectError for a grasp that cannot be run.
-    """
-    from graspsim.sim.warp_runner import trial_runner
-
-    config = config or ShakeConfig()
-    check_grasp(grasp)
-    scene = shake_scene(grasp.object, config.scene, grasp.hand)
-    return trial_runner(scene, config).shake(grasp, trials, seed, nthread)
-
-
-def close_grasp(grasp: Grasp, config: ShakeConfig | None = None) -> ClosedGrasp | None:
-    """Only approach and close the nominal grasp (as a trial does) and return the closed state;
-    None when the grasp's start is invalid or the closing was unstable."""
-    config = config or ShakeConfig()
-    check_grasp(grasp)
-    runner = TrialRunner(shake_scene(grasp.object, config.scene, grasp.hand), config)
-    return runner.close(grasp, runner.nominal_trial(grasp))

@@ -167,7 +167,7 @@ def prepare_task(job: tuple):
     """A worker process's :func:`prepare_worlds` of one grasp (object, config, hand, Grasp,
     trials, seed), on a scene compiled once per process; the exception instead of
     raising it (one bad grasp must not end the batch)."""
-    from graspsim.sim import shake_scene
+    from graspsim.sim.scene import shake_scene
 
     name, config, hand, grasp, trials, seed = job
     try:
@@ -177,10 +177,3 @@ def prepare_task(job: tuple):
         return prepare_worlds(_PREPARERS[key], grasp, trials, seed)
     except Exception as exc:  # noqa: BLE001 - returned to the batch, reported per grasp
         return exc
-
-
-def trial_runner(scene: ShakeScene, config: ShakeConfig) -> TrialRunner:
-    """The runner of ``config.backend``: a TrialRunner, or a WarpTrialRunner for "warp"."""
-    if config.backend == "warp":
-        return WarpTrialRunner(scene, config)
-    return TrialRunner(scene, config)
