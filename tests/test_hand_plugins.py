@@ -129,3 +129,14 @@ def test_graspsims_modules_import_each_other_without_a_circle():
     assert graph.number_of_nodes() > 100
     circles = [" -> ".join(c) for c in nx.simple_cycles(graph)]
     assert circles == []
+
+
+def test_the_physical_trials_never_import_the_report_layer():
+    # report/ draws and writes everything (the physical gallery too); physical/ replays and
+    # scores: the dependency runs one way, report -> physical
+    graph = _import_graph()
+    upward = sorted(f"{a} -> {b}" for a, b in graph.edges
+                    if a.startswith("graspsim.physical") and b.startswith("graspsim.report"))
+    assert upward == []
+    assert any(a.startswith("graspsim.report") and b.startswith("graspsim.physical")
+               for a, b in graph.edges)  # the other way is used (the check can fail)

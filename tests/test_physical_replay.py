@@ -186,7 +186,7 @@ def test_graspsim_trust_reads_a_comparison_leaving_out_unreplayed_grasps(tmp_pat
 
 def test_the_worst_disagreements_are_drawn_at_their_recorded_pose(tmp_path, user_objects):
     from graspsim.assets.objects import build_user_mesh
-    from graspsim.physical.gallery import disagreement_gallery, worst_disagreements
+    from graspsim.report.physical_gallery import disagreement_gallery, worst_disagreements
     from graspsim.sim import ShakeConfig
 
     mesh = tmp_path / "box.stl"

@@ -87,6 +87,11 @@ def register(subparsers) -> None:
     compare.add_argument("--soft-contact", action=argparse.BooleanOptionalAction, default=None,
                          help="the object's contacts at MuJoCo's default soft contact (20 ms), a "
                          "stand-in for compliant fingertips, instead of the setup's")
+    compare.add_argument("--wrist-impedance", action=argparse.BooleanOptionalAction,
+                         default=None,
+                         help="the wrist at the Panda's Cartesian impedance (3000 N/m, 300 "
+                         "Nm/rad: libfranka's defaults) instead of a stiff servo, instead of "
+                         "the setup's")
     compare.add_argument("--label-threshold", type=float, default=None, metavar="RATE",
                          help="simulated success rate labelled a success, instead of the "
                          "setup's (graspsim's 0.8 where the setup sets none)")
@@ -128,6 +133,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     from graspsim.errors import GraspsimError
     from graspsim.physical.job import run_compare
+    from graspsim.report.physical_gallery import disagreement_gallery
 
     if args.trials < 1:
         raise GraspsimError(f"--trials must be at least 1, got {args.trials}")
@@ -140,10 +146,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
                  "pad_move_bound": args.pad_move_bound, "board_stop": args.board_stop,
                  "palm_stop": args.palm_stop, "label_threshold": args.label_threshold,
                  "reflex": args.reflex, "soft_contact": args.soft_contact,
+                 "wrist_impedance": args.wrist_impedance,
                  "pose_noise": args.pose_noise, "angle_noise": args.angle_noise}
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
                           seed=args.seed, progress=progress, protocol=args.protocol,
-                          setup=args.setup, overrides=overrides, cv=args.cv)
+                          setup=args.setup, overrides=overrides, cv=args.cv,
+                          draw_gallery=disagreement_gallery)
     if args.json:
         from graspsim.jsonfile import json_ready
 

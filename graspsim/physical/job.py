@@ -128,7 +128,7 @@ def _flat(row: dict, result: dict | None, why: str) -> dict:
 def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                 workers: int | None = None, seed: int = 0, config=None,
                 progress=None, protocol: str | None = None, setup="auto",
-                overrides: dict | None = None, cv: str = "auto") -> dict:
+                overrides: dict | None = None, cv: str = "auto", draw_gallery=None) -> dict:
     """Replay every row of the physical-trial table at ``table_path`` into ``out``; returns the
     summary (what ``compare.json`` holds). ``protocol``: one of :data:`PROTOCOLS` (None: the
     setup's); ``setup``: a
@@ -136,7 +136,10 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
     for a table of GRASPA trials, none otherwise), with ``overrides`` (its fields by name:
     ``pose_offset``, ``grip_force``, ``pad_move_bound``, ``board_stop``, ``pose_noise``,
     ``angle_noise``; None keeps the setup's) in place: the one setup every replay and the gallery
-    use; ``cv``: the out-of-sample figures of :func:`cross_validation`."""
+    use; ``cv``: the out-of-sample figures of :func:`cross_validation`; ``draw_gallery``: what
+    draws the worst disagreements (None: no gallery), normally
+    :func:`graspsim.report.physical_gallery.disagreement_gallery`, which ``graspsim physical
+    compare`` passes (the drawing sits above this package, which never imports it)."""
     from graspsim.physical.replay import ReplayError, build_object, hull_note
     from graspsim.physical.setup import setup_for
     from graspsim.physical.table import read_trials
@@ -203,10 +206,8 @@ def run_compare(table_path: str | Path, out: str | Path, *, trials: int = 10,
                                 "angle_noise": config.angle_noise})
     summary["settings"].pop("name")
     summary["objects_from_hull"] = hulls
-    from graspsim.physical.gallery import disagreement_gallery
-
-    gallery = disagreement_gallery(flat, rows, tmp / "gallery", config, protocol=protocol,
-                                   setup=chosen)
+    gallery = {"figure": None, "trials": [], "failed": []} if draw_gallery is None else \
+        draw_gallery(flat, rows, tmp / "gallery", config, protocol=protocol, setup=chosen)
     if gallery["figure"]:
         gallery["figure"] = [Path(p).name for p in gallery["figure"]]
     summary["gallery"] = gallery

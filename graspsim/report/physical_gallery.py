@@ -1,6 +1,12 @@
-"""The comparison's gallery: the replayed grasps whose simulated rate disagrees most with what
-the real robot did, each drawn closed on its object (MuJoCo, offscreen) at its replayed pose
-(the recorded one, moved where a pad was over the object: :mod:`graspsim.physical.clearance`)."""
+"""The physical comparison's gallery: the replayed grasps whose simulated rate disagrees most
+with what the real robot did, each drawn closed on its object (MuJoCo, offscreen) at its replayed
+pose (the recorded one, moved where a pad was over the object:
+:mod:`graspsim.physical.clearance`).
+
+It sits with the rest of the drawing, above :mod:`graspsim.physical`: the replay's job
+(:func:`graspsim.physical.job.run_compare`) takes :func:`disagreement_gallery` as its
+``gallery`` argument (``graspsim physical compare`` passes it), so ``physical`` never imports
+``report``."""
 
 from __future__ import annotations
 
