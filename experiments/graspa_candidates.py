@@ -28,6 +28,11 @@ sheet (0: the recorded poses and the Franka Hand's 70 N as they are):
 - ``commanded_stop_soft``: ``commanded_stop`` with the object's contacts (the pads' among them)
   at MuJoCo's default soft contact, 20 ms, instead of graspsim's stiff 4 ms: the Franka Hand's
   fingertips are not on record, and compliant pads hold differently (complexity 3).
+- ``commanded_stop_compliant``: ``commanded_stop`` with the wrist at the Panda's Cartesian
+  impedance, libfranka's defaults (3000 N/m, 300 Nm/rad; critically damped for the hand's 0.76
+  kg: :func:`graspsim.physical.replay.compliant_wrist`) instead of graspsim's 20,000 N/m servo:
+  the Panda's arm is not a rigid servo, so fingers that close on an object off-centre move the
+  hand as well as the object (complexity 3).
 - ``fitted``: the setup graspsim shipped before (the camera error's mean as an offset,
   20 N, pads moved): its settings were chosen by agreement on these same trials. Complexity 3.
 
@@ -75,7 +80,7 @@ CANDIDATES = {
     "recorded": {"complexity": 0, "pose_offset": [0.0, 0.0, 0.0], "grip_force": None,
                  "pose_noise": 0.003, "angle_noise": 2.0, "pad_move_bound": 0.0,
                  "board_stop": False, "palm_stop": False, "reflex": 0.0,
-                 "soft_contact": False},
+                 "soft_contact": False, "wrist_impedance": False},
 }
 CANDIDATES["commanded"] = {**CANDIDATES["recorded"], "complexity": 1, "grip_force": 20.0}
 CANDIDATES["commanded_stop"] = {**CANDIDATES["commanded"], "complexity": 2, "board_stop": True,
@@ -90,6 +95,8 @@ CANDIDATES["commanded_stop_pads_reflex"] = {**CANDIDATES["commanded_stop_pads"],
                                             "reflex": 0.5}
 CANDIDATES["commanded_stop_soft"] = {**CANDIDATES["commanded_stop"], "complexity": 3,
                                      "soft_contact": True}
+CANDIDATES["commanded_stop_compliant"] = {**CANDIDATES["commanded_stop"], "complexity": 3,
+                                          "wrist_impedance": True}
 CANDIDATES["fitted"] = {**CANDIDATES["commanded"], "complexity": 3,
                              "pose_offset": [0.000478, -0.011035, -0.010944],
                              "pad_move_bound": 0.0152}
@@ -125,7 +132,8 @@ def setup_of(candidate: dict):
                        candidate["pad_move_bound"], candidate["board_stop"],
                        candidate["pose_noise"], candidate["angle_noise"],
                        candidate["palm_stop"], reflex=candidate["reflex"],
-                       soft_contact=candidate["soft_contact"])
+                       soft_contact=candidate["soft_contact"],
+                       wrist_impedance=candidate.get("wrist_impedance", False))
 
 
 def replay_all(rows: list[dict], trials: int, seed: int, workers: int,

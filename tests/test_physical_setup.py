@@ -125,3 +125,37 @@ def test_a_setup_travels_whole_and_checks_its_values():
             PLAIN.overridden(**bad)
     assert moved.to_dict()["pose_offset"] == list(GRASPA_PANDA.pose_offset)
     assert moved.shake_config(ShakeConfig()).success_threshold == 0.5  # the label travels too
+
+
+def test_the_compliant_wrist_deflects_as_its_stiffness_says():
+    # hand-solved: a steady 3 N on the palm moves a 3000 N/m wrist F/k = 1.0 mm, graspsim's
+    # 20,000 N/m servo 0.15 mm; the hand's weight is compensated, so it does not sag
+    import mujoco
+
+    from graspsim.physical.replay import PANDA_IMPEDANCE, compliant_wrist
+    from graspsim.physical.setup import GRASPA_PANDA
+    from graspsim.sim import shake_scene
+
+    scene = shake_scene("soda_can", hand="parallel_jaw")
+    moved = {}
+    for compliant in (False, True):
+        model = scene.model_copy()
+        pose = np.eye(4)
+        pose[:3, 3] = (0.3, 0.3, 0.5)  # in the air, far from the can
+        scene.bind_hand(model).set_mount(pose)
+        if compliant:
+            damping = compliant_wrist(model)
+            assert damping == pytest.approx(2 * np.sqrt(PANDA_IMPEDANCE[0] * 0.76))
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        palm = model.body("parallel_jaw/palm").id
+        start = data.xpos[palm].copy()
+        data.xfrc_applied[palm, :3] = (3.0, 0.0, 0.0)
+        for _ in range(1000):  # 2 s: the servo settles in a few 0.016 s time constants
+            mujoco.mj_step(model, data)
+        moved[compliant] = data.xpos[palm] - start
+    assert moved[True][0] == pytest.approx(3.0 / PANDA_IMPEDANCE[0], rel=0.02)
+    assert moved[False][0] == pytest.approx(3.0 / 20000.0, rel=0.02)
+    assert abs(moved[True][2]) < 1e-5  # no sag
+    assert GRASPA_PANDA.wrist_impedance is False  # a candidate, not (yet) the default
+    assert GRASPA_PANDA.overridden(wrist_impedance=True).wrist_impedance is True

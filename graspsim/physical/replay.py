@@ -192,14 +192,43 @@ GRIPPER_ACTUATOR = "gripper"
 SOFT_CONTACT = ((0.02, 1.0), (0.9, 0.95, 0.001, 0.5, 2.0))
 
 
+#: The Panda's Cartesian impedance at libfranka's defaults, (N/m along each axis, Nm/rad about
+#: each): ``setCartesianImpedance({{3000, 3000, 3000, 300, 300, 300}})`` in libfranka's
+#: ``setDefaultBehavior`` (examples_common.cpp), which the Panda's own motion controllers run
+#: under unless a program sets another.
+PANDA_IMPEDANCE = (3000.0, 300.0)
+WRIST_SLIDES = ("wrist_x", "wrist_y", "wrist_z")
+
+
+def compliant_wrist(model, prefix: str = f"{PANDA_HAND}/", stiffness: float =
+                    PANDA_IMPEDANCE[0]) -> float:
+    """Give the hand's wrist slide servos ``stiffness`` (N/m; the Panda's, 3000) instead of
+    graspsim's stiff 20,000, critically damped for the mass they move (the hand's subtree, whose
+    weight its gravity compensation cancels, as the Panda's controller cancels its configured
+    hand): kv = 2 sqrt(kp m). The hinges are left at the model's 300 Nm/rad, which is already the
+    Panda's rotational impedance. Returns the damping (N s/m). The wrist's velocity lead reads
+    the gains when the hand is bound, so trials track with them."""
+    palm = model.body(prefix + "palm").id
+    mass = float(model.body_subtreemass[palm])
+    damping = 2.0 * float(np.sqrt(stiffness * mass))
+    for name in WRIST_SLIDES:
+        actuator = model.actuator(prefix + name).id
+        model.actuator_gainprm[actuator, 0] = stiffness
+        model.actuator_biasprm[actuator, 1] = -stiffness
+        model.actuator_biasprm[actuator, 2] = -damping
+    return damping
+
+
 def replay_scene(placed: PlacedObject, settings=None, grip_force: float | None = None,
-                 soft_contact: bool = False):
+                 soft_contact: bool = False, wrist_impedance: bool = False):
     """A compiled shake scene of the placed object and the parallel-jaw gripper; ``grip_force``
     (N per pad) replaces the gripper's force limit (its data-sheet 70 N continuous) where the
     physical trials squeezed with another force; ``soft_contact`` gives the object's contacts
     (which take its parameters: its geoms carry the contact priority) MuJoCo's default soft
     contact (:data:`SOFT_CONTACT`, a 20 ms time constant) instead of graspsim's stiff 4 ms, a
-    stand-in for compliant fingertips (the Franka Hand's are not on record)."""
+    stand-in for compliant fingertips (the Franka Hand's are not on record); ``wrist_impedance``
+    gives the wrist the Panda's Cartesian impedance (:func:`compliant_wrist`) instead of a stiff
+    servo."""
     from graspsim.assets.hands import get_hand
     from graspsim.sim.scene import SceneSettings, ShakeScene, compile_scene, compose
 
@@ -212,6 +241,8 @@ def replay_scene(placed: PlacedObject, settings=None, grip_force: float | None =
                               f"{grip_force!r}")
         actuator = model.actuator(f"{PANDA_HAND}/{GRIPPER_ACTUATOR}").id
         model.actuator_forcerange[actuator] = (-grip_force, grip_force)
+    if wrist_impedance:
+        compliant_wrist(model)
     scene = ShakeScene(model, placed.model, settings, hand)
     if soft_contact:
         model.geom_solref[scene.object_geoms] = SOFT_CONTACT[0]
@@ -300,7 +331,8 @@ def stage(row: dict, config, setup=None, protocol=None, model=None) -> Staged:
     row = setup.offset(row)
     model = model or build_object(row["object"], row["mesh"], row["mass"])
     placed = place(model, row["object_pos"], row["object_quat"])
-    scene = replay_scene(placed, config.scene, setup.grip_force, setup.soft_contact)
+    scene = replay_scene(placed, config.scene, setup.grip_force, setup.soft_contact,
+                         setup.wrist_impedance)
     grasp, pad_case, pad_move = replayed_grasp(placed, row, setup.pad_move_bound)
     runner = replay_runner(scene, config, grasp, protocol, setup.board_stop, setup.palm_stop)
     return Staged(placed, scene, grasp, pad_case, pad_move, runner, config)

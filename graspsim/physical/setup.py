@@ -62,7 +62,10 @@ class ReplaySetup:
     collision reflex was armed at Franka's default thresholds, so that a trial whose approach
     presses into the board never lifts (:mod:`graspsim.physical.reflex`; 0: never);
     ``soft_contact``: the object's contacts with MuJoCo's default soft contact, a stand-in for
-    compliant fingertips (:func:`graspsim.physical.replay.replay_scene`); ``protocol``: what
+    compliant fingertips (:func:`graspsim.physical.replay.replay_scene`); ``wrist_impedance``:
+    the wrist at the Panda's Cartesian impedance (3000 N/m, 300 Nm/rad, libfranka's defaults:
+    :func:`graspsim.physical.replay.compliant_wrist`) instead of a 20,000 N/m servo;
+    ``protocol``: what
     ``graspsim physical compare`` replays by default, "graspa" (GRASPA's stability trajectory) or
     "shake" (graspsim's own grasp-and-shake)."""
 
@@ -78,6 +81,7 @@ class ReplaySetup:
     reflex: float = 0.0
     soft_contact: bool = False
     protocol: str = "graspa"
+    wrist_impedance: bool = False
 
     def __post_init__(self):
         offset = tuple(float(v) for v in self.pose_offset)
@@ -96,6 +100,7 @@ class ReplaySetup:
         object.__setattr__(self, "board_stop", bool(self.board_stop))
         object.__setattr__(self, "palm_stop", bool(self.palm_stop))
         object.__setattr__(self, "soft_contact", bool(self.soft_contact))
+        object.__setattr__(self, "wrist_impedance", bool(self.wrist_impedance))
         if self.protocol not in ("graspa", "shake"):
             raise GraspsimError(f"protocol {self.protocol!r}: choose graspa or shake")
         if not (np.isfinite(self.reflex) and 0.0 <= self.reflex <= 1.0):
