@@ -29,9 +29,10 @@ error; the record is ``experiments/physical/graspa_candidates.json``):
   its palm into the object on 131 grasps, 90 of them lifted by the robot: those fingers cannot
   have been there, so the setting is rejected whatever it scores. Its spread (7.6 mm / 2.3 deg) as
   per-trial noise instead, the pad rule (:mod:`graspsim.physical.clearance`, ``pad_move_bound``)
-  and the collision reflex as a prior (:mod:`graspsim.physical.reflex`, ``reflex``) were
-  candidates too; none predicted the left-out objects better by more than a standard error, so the
-  simpler setting is shipped.
+  the collision reflex as a prior (:mod:`graspsim.physical.reflex`, ``reflex``), compliant
+  pads (``soft_contact``) and the wrist at the Panda's Cartesian impedance (``wrist_impedance``)
+  were candidates too; none predicted the left-out objects better by more than a standard
+  error, so the simpler setting is shipped.
 """
 
 from __future__ import annotations
