@@ -33,6 +33,11 @@ sheet (0: the recorded poses and the Franka Hand's 70 N as they are):
   kg: :func:`graspsim.physical.replay.compliant_wrist`) instead of graspsim's 20,000 N/m servo:
   the Panda's arm is not a rigid servo, so fingers that close on an object off-centre move the
   hand as well as the object (complexity 3).
+- ``commanded_stop_priors``: ``commanded_stop`` with every unknown of the setup sampled per
+  trial at once: the camera-robot error's spread as the pose noise (the day's error is not
+  recorded), Franka's collision reflex at even odds, and compliant pads at even odds
+  (:mod:`graspsim.physical.priors`: the stock fingertips are not on record); the rate is then a
+  probability over what is not known (complexity 5).
 - ``fitted``: the setup graspsim shipped before (the camera error's mean as an offset,
   20 N, pads moved): its settings were chosen by agreement on these same trials. Complexity 3.
 
@@ -97,6 +102,9 @@ CANDIDATES["commanded_stop_soft"] = {**CANDIDATES["commanded_stop"], "complexity
                                      "soft_contact": True}
 CANDIDATES["commanded_stop_compliant"] = {**CANDIDATES["commanded_stop"], "complexity": 3,
                                           "wrist_impedance": True}
+CANDIDATES["commanded_stop_priors"] = {**CANDIDATES["commanded_stop"], "complexity": 5,
+                                       "pose_noise": 0.0076, "angle_noise": 2.3, "reflex": 0.5,
+                                       "soft_prior": 0.5}
 CANDIDATES["fitted"] = {**CANDIDATES["commanded"], "complexity": 3,
                              "pose_offset": [0.000478, -0.011035, -0.010944],
                              "pad_move_bound": 0.0152}
@@ -133,7 +141,8 @@ def setup_of(candidate: dict):
                        candidate["pose_noise"], candidate["angle_noise"],
                        candidate["palm_stop"], reflex=candidate["reflex"],
                        soft_contact=candidate["soft_contact"],
-                       wrist_impedance=candidate.get("wrist_impedance", False))
+                       wrist_impedance=candidate.get("wrist_impedance", False),
+                       soft_prior=candidate.get("soft_prior", 0.0))
 
 
 def replay_all(rows: list[dict], trials: int, seed: int, workers: int,

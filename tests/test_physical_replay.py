@@ -256,3 +256,45 @@ def test_an_open_mesh_is_replayed_as_its_hull_only_where_the_hull_fits(tmp_path,
     opened(ring).export(tmp_path / "open_ring.stl")
     with pytest.raises(ReplayError, match="convex hull does not fit"):
         build_object("open_ring", tmp_path / "open_ring.stl", 0.1)
+
+
+def test_compliant_pads_as_a_prior_are_the_soft_trials_themselves(tmp_path, user_objects):
+    # a trial drawn soft is the same trial (the same perturbation) with soft pads: run alone by
+    # index it reproduces the runner's own trial, and the merged result holds the soft
+    # outcome where drawn and the stiff one elsewhere
+    from graspsim.assets.objects import build_user_mesh, load
+    from graspsim.errors import GraspsimError
+    from graspsim.physical.priors import run_trials, soft_trials, with_trials
+    from graspsim.physical.replay import replay, stage
+    from graspsim.physical.setup import GRASPA_PANDA
+    from graspsim.sim import ShakeConfig
+
+    mesh = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.07, 0.09)).export(mesh)
+    build_user_mesh(mesh, mass=0.1, name="box_panda", grids=False)
+    model = load("box_panda")
+    row = _row("pinch", [0.0, 0.0, 0.07], True, mesh)
+    config = ShakeConfig.preset("lean")
+    stiff = stage(row, config, GRASPA_PANDA, None, model)
+    soft = stage(row, config, GRASPA_PANDA.overridden(soft_contact=True), None, model)
+    result = stiff.runner.shake(stiff.grasp, 4, 3, with_closed=False)
+    alone = run_trials(stiff.runner, stiff.grasp, [0, 1, 2, 3], 3)
+    assert [o.slip_total for o in alone] == [o.slip_total for o in result.trials]
+    softer = run_trials(soft.runner, soft.grasp, [0, 1, 2, 3], 3)
+    assert [o.slip_total for o in softer] != [o.slip_total for o in alone]  # pads matter
+    drawn = soft_trials(4, 0.5, 3)
+    assert 0 < sum(drawn) < 4  # this seed mixes them
+    merged = with_trials(result, {i: softer[i] for i in range(4) if drawn[i]})
+    assert [o.slip_total for o in merged.trials] == [
+        (softer if d else alone)[i].slip_total for i, d in enumerate(drawn)]
+    # through the replay: soft_prior 1 is the all-soft replay; 0.5 softens the drawn trials
+    every = replay(row, config, 4, 3, model=model, scored=False, check_poses=False,
+                   setup=GRASPA_PANDA.overridden(soft_prior=1.0))
+    all_soft = replay(row, config, 4, 3, model=model, scored=False, check_poses=False,
+                      setup=GRASPA_PANDA.overridden(soft_contact=True))
+    assert every["soft_trials"] == 4 and every["sim_statuses"] == all_soft["sim_statuses"]
+    half = replay(row, config, 4, 3, model=model, scored=False, check_poses=False,
+                  setup=GRASPA_PANDA.overridden(soft_prior=0.5))
+    assert half["soft_trials"] == sum(drawn)
+    with pytest.raises(GraspsimError, match="soft_prior must be a probability"):
+        GRASPA_PANDA.overridden(soft_prior=1.5)

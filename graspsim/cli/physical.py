@@ -87,6 +87,9 @@ def register(subparsers) -> None:
     compare.add_argument("--soft-contact", action=argparse.BooleanOptionalAction, default=None,
                          help="the object's contacts at MuJoCo's default soft contact (20 ms), a "
                          "stand-in for compliant fingertips, instead of the setup's")
+    compare.add_argument("--soft-prior", type=float, default=None, metavar="P",
+                         help="probability that a trial's pads are compliant (MuJoCo's default "
+                         "soft contact; graspsim.physical.priors), instead of the setup's")
     compare.add_argument("--wrist-impedance", action=argparse.BooleanOptionalAction,
                          default=None,
                          help="the wrist at the Panda's Cartesian impedance (3000 N/m, 300 "
@@ -146,7 +149,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                  "pad_move_bound": args.pad_move_bound, "board_stop": args.board_stop,
                  "palm_stop": args.palm_stop, "label_threshold": args.label_threshold,
                  "reflex": args.reflex, "soft_contact": args.soft_contact,
-                 "wrist_impedance": args.wrist_impedance,
+                 "wrist_impedance": args.wrist_impedance, "soft_prior": args.soft_prior,
                  "pose_noise": args.pose_noise, "angle_noise": args.angle_noise}
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
                           seed=args.seed, progress=progress, protocol=args.protocol,

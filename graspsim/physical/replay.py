@@ -384,6 +384,17 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
         runner.reach.case(scene.palm_pose(grasp.pose))
     pushed = approach_contact(runner, grasp) if scored else None
     result = runner.shake(grasp, trials, seed, with_closed=scored)
+    softened = 0
+    if setup is not None and 0.0 < setup.soft_prior and not setup.soft_contact:
+        from graspsim.physical.priors import run_trials, soft_trials, with_trials
+
+        soft = [i for i, s in enumerate(soft_trials(len(result.trials), setup.soft_prior, seed))
+                if s]
+        pads = stage(row, config, dataclasses.replace(setup, soft_contact=True), protocol,
+                     model).runner
+        result = with_trials(result, dict(zip(soft, run_trials(pads, grasp, soft, seed),
+                                              strict=True)))
+        softened = len(soft)
     reflexed = 0
     if setup is not None and setup.reflex > 0.0:
         from graspsim.physical.reflex import pressing_trials, reflexes, with_reflexes
@@ -414,7 +425,7 @@ def replay(row: dict, config, trials: int, seed: int, model=None, scored: bool =
             "approach_object_force": None if pushed is None else pushed["object"],
             "approach_board_force": None if pushed is None else pushed["board"],
             **_settle_record(placed.settled),
-            "score": score, "reflex_trials": reflexed, **poses,
+            "score": score, "reflex_trials": reflexed, "soft_trials": softened, **poses,
             **({} if protocol is None else {"sim_stability": _mean_stability(runner, valid)})}
 
 

@@ -66,7 +66,9 @@ class ReplaySetup:
     compliant fingertips (:func:`graspsim.physical.replay.replay_scene`); ``wrist_impedance``:
     the wrist at the Panda's Cartesian impedance (3000 N/m, 300 Nm/rad, libfranka's defaults:
     :func:`graspsim.physical.replay.compliant_wrist`) instead of a 20,000 N/m servo;
-    ``protocol``: what
+    ``soft_prior``: the probability that a trial's pads are compliant (that trial with
+    ``soft_contact``; :mod:`graspsim.physical.priors`; 0: never, and ``soft_contact`` makes every
+    trial's); ``protocol``: what
     ``graspsim physical compare`` replays by default, "graspa" (GRASPA's stability trajectory) or
     "shake" (graspsim's own grasp-and-shake)."""
 
@@ -83,6 +85,7 @@ class ReplaySetup:
     soft_contact: bool = False
     protocol: str = "graspa"
     wrist_impedance: bool = False
+    soft_prior: float = 0.0
 
     def __post_init__(self):
         offset = tuple(float(v) for v in self.pose_offset)
@@ -104,8 +107,10 @@ class ReplaySetup:
         object.__setattr__(self, "wrist_impedance", bool(self.wrist_impedance))
         if self.protocol not in ("graspa", "shake"):
             raise GraspsimError(f"protocol {self.protocol!r}: choose graspa or shake")
-        if not (np.isfinite(self.reflex) and 0.0 <= self.reflex <= 1.0):
-            raise GraspsimError(f"reflex must be a probability in [0, 1], got {self.reflex!r}")
+        for key in ("reflex", "soft_prior"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and 0.0 <= value <= 1.0):
+                raise GraspsimError(f"{key} must be a probability in [0, 1], got {value!r}")
         if self.label_threshold is not None and not 0.0 < self.label_threshold <= 1.0:
             raise GraspsimError(f"label_threshold must be in (0, 1], got "
                                 f"{self.label_threshold!r}")
