@@ -30,9 +30,12 @@ error; the record is ``experiments/physical/graspa_candidates.json``):
   have been there, so the setting is rejected whatever it scores. Its spread (7.6 mm / 2.3 deg) as
   per-trial noise instead, the pad rule (:mod:`graspsim.physical.clearance`, ``pad_move_bound``)
   the collision reflex as a prior (:mod:`graspsim.physical.reflex`, ``reflex``), compliant
-  pads (``soft_contact``) and the wrist at the Panda's Cartesian impedance (``wrist_impedance``)
-  were candidates too; none predicted the left-out objects better by more than a standard
-  error, so the simpler setting is shipped.
+  pads (``soft_contact``), the wrist at the Panda's Cartesian impedance (``wrist_impedance``)
+  and every unknown sampled per trial at once (the camera spread, the reflex and compliant pads
+  at even odds: ``soft_prior``, :mod:`graspsim.physical.priors`) were candidates too; none
+  predicted the left-out objects better by more than a standard error (the joint priors order
+  them better, AUROC 0.684 against 0.648, and label them no better), so the simpler setting is
+  shipped.
 """
 
 from __future__ import annotations
