@@ -118,6 +118,7 @@ def test_an_overflowing_batch_is_rerun_larger_never_judged(batch_case):
                                     free_bytes=None))
     records = batch.run(trials, 40)
     assert batch.reruns >= 1 and batch.sizing.nconmax > 16
+    assert batch.captured  # the step ran as a captured graph (Warp captures on its CPU too)
     assert all(r.overflow == 0 for r in records)
     scene = batch_case["scene"]
     for k in range(2):
@@ -142,6 +143,24 @@ def test_shake_many_gives_per_grasp_results_with_their_seeds(batch_case):
     assert [o.status for o in result.trials] == [o.status for o in alone.trials]
     assert result.trials[0].perturbation == alone.trials[0].perturbation
     assert result.to_dict()["backend"] == "warp"
+    assert result.nominal is None  # [shake] nominal_trial is off
+
+
+def test_the_nominal_trial_and_a_bad_grasp_are_reported_per_grasp(batch_case):
+    from graspsim.sim import Grasp
+    from graspsim.sim.warp_runner import PreparationError
+
+    scene = batch_case["scene"]
+    config = dataclasses.replace(ON_CPU, nominal_trial=True)
+    warp = WarpTrialRunner(scene, config, batch=batch_case["warp"].batch)
+    good = reference_grasps("soda_can")[0]
+    other = Grasp.from_dict({**good.to_dict(), "hand": "parallel_jaw", "preshape": [0.0, 0.0],
+                             "spread": 0.0})  # another hand's grasp: cannot run in this scene
+    result, bad = warp.shake_many([good, other], 1, [5, 5])
+    cpu = TrialRunner(scene, dataclasses.replace(LEAN, nominal_trial=True))
+    assert result.nominal is not None
+    assert result.nominal.status == cpu.run_nominal(cpu.nominal_trial(good)).status
+    assert isinstance(bad, PreparationError) and "GraspError" in str(bad)
 
 
 def test_warp_generation_writes_rows_and_provenance_that_say_so(tmp_path):
@@ -167,7 +186,8 @@ def test_warp_generation_writes_rows_and_provenance_that_say_so(tmp_path):
     manifest = json.loads((tmp_path / "w" / "_manifest.json").read_text())
     backend = manifest["provenance"]["shake_backend"]
     assert backend["backend"] == "warp" and backend["device"] == "cpu"
-    assert backend["mujoco_warp"] and backend["warp"] and backend["sizing"]["bytes_per_world"]
+    assert backend["mujoco_warp"] and backend["warp"] and backend["sizing"][0]["bytes_per_world"]
+    assert backend["graph_captured"] is True
     assert manifest["config"]["shake"]["backend"] == "warp"
 
 

@@ -22,6 +22,7 @@ from collections.abc import Iterable, Iterator
 
 from graspsim.data.jobs import Task
 from graspsim.data.provenance import check_task
+from graspsim.errors import GraspsimError
 
 _DONE = object()
 
@@ -65,8 +66,9 @@ class WarpExecutor:
 
         out = versions(self.device)
         if self._batch is not None and self._batch.sizing is not None:
-            out["sizing"] = self._batch.sizing.to_dict()
+            out["sizing"] = [s.to_dict() for s in self._batch.sizings]  # one per scene
             out["reruns"] = self._batch.reruns
+            out["graph_captured"] = self._batch.captured
         out["compile_seconds"] = round(self._batch.compile_seconds, 3) if self._batch else None
         return out
 
@@ -83,11 +85,8 @@ class WarpExecutor:
     def _chunk(self, task: Task) -> int:
         if self.chunk:
             return self.chunk
-        from graspsim.sim.warp_batch import sizing
-
-        if self._batch.sizing is None:
-            self._batch.sizing = sizing(self._runner(task).scene.model, self.device)
-        return max(1, self._batch.sizing.worlds // max(1, task.trials))
+        worlds = self._batch.scene_sizing(self._runner(task).scene.model).worlds
+        return max(1, worlds // max(1, task.trials))
 
     def run(self, tasks: Iterable[Task]) -> Iterator[dict]:
         """Records of ``tasks`` as they are done: "score" tasks as the CPU executor gives them,
@@ -149,7 +148,10 @@ class WarpExecutor:
             ready.append((t, record))
         # the trials are prepared in the CPU pool's processes when it is a local one
         pool = getattr(self.inner, "_pool", None)
-        results = runner.shake_many(grasps, task.trials, seeds, pool=pool) if grasps else []
+        try:
+            results = runner.shake_many(grasps, task.trials, seeds, pool=pool) if grasps else []
+        except GraspsimError as exc:  # a batch that overflowed past its growth: its grasps fail
+            results = [exc] * len(grasps)
         seconds = (time.perf_counter() - start) / max(1, len(ready))
         for (t, record), result in zip(ready, results, strict=True):
             if isinstance(result, BaseException):

@@ -33,15 +33,20 @@ import numpy as np
 
 from graspsim.errors import GraspsimError
 
-#: Overflow bits (mujoco_warp.OverflowType) that mean a buffer was too small: rerun larger.
-_BUFFER_BITS = ("NEFC", "NJMAX_NNZ", "BROADPHASE", "NARROWPHASE", "CCD", "EPA_HORIZON")
+#: Overflow bits (mujoco_warp.OverflowType) that mean a buffer was too small, by the buffer a
+#: rerun grows: the contacts, the constraint rows, the contacts a contact sensor matches.
+_BUFFER_BITS = {"nconmax": ("BROADPHASE", "NARROWPHASE", "CCD", "EPA_HORIZON"),
+                "njmax": ("NEFC", "NJMAX_NNZ"), "maxmatch": ("CONTACT_MATCH",)}
+#: MuJoCo Warp's default of ``opt.contact_sensor_maxmatch``: contacts a contact sensor matches.
+MAXMATCH = 64
 #: Times a batch's buffers are doubled before the batch is given up as an error.
 MAX_GROWTH = 4
 #: Steps recorded on the device between two copies to the host.
 CHUNK_STEPS = 250
 #: Share of the device's free memory a batch may take (the rest: Warp's own, the kernels').
 MEMORY_SHARE = 0.6
-#: Worlds per batch at most, whatever the memory (MuJoCo Warp's world id is a 32-bit int).
+#: Worlds per batch at most, whatever the memory: the host keeps every world's per-step
+#: sensors (float32) for the outcome rule, about 0.4 MB a world for the reference protocol.
 MAX_WORLDS = 16384
 
 
@@ -114,24 +119,30 @@ def contact_bound(model: mujoco.MjModel) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class Sizing:
-    """A batch's buffers: contacts and constraint rows per world, bytes per world, worlds."""
+    """A batch's buffers: contacts and constraint rows per world, the contacts a contact sensor
+    matches (``maxmatch``), bytes per world, worlds."""
 
     nconmax: int
     njmax: int
     bytes_per_world: int
     worlds: int
     free_bytes: int | None
+    maxmatch: int = MAXMATCH
 
     def to_dict(self) -> dict:
         """Plain values (the benchmark's and the manifest's)."""
         return dataclasses.asdict(self)
 
-    def grown(self) -> Sizing:
-        """Twice the buffers, and the worlds that still fit the same memory."""
-        per = 2 * self.bytes_per_world
+    def grown(self, buffers=("nconmax", "njmax")) -> Sizing:
+        """Twice the named ``buffers`` (those that overflowed), and the worlds that still fit
+        the same memory (the bytes per world counted as doubling with either buffer)."""
+        grow = set(buffers)
+        per = self.bytes_per_world * (2 if grow & {"nconmax", "njmax"} else 1)
         worlds = self.worlds if self.free_bytes is None else max(
             1, min(self.worlds, int(self.free_bytes * MEMORY_SHARE // per)))
-        return Sizing(2 * self.nconmax, 2 * self.njmax, per, worlds, self.free_bytes)
+        return dataclasses.replace(
+            self, bytes_per_world=per, worlds=worlds,
+            **{name: 2 * getattr(self, name) for name in grow})
 
 
 def _condim_rows(model: mujoco.MjModel) -> int:
@@ -150,7 +161,8 @@ def sizing(model: mujoco.MjModel, device: str, worlds: int | None = None,
     given)."""
     wp, mjw = load(device)
     ncon = int(nconmax or max(16, contact_bound(model)))
-    njmax = int(ncon * _condim_rows(model) + model.neq * 6 + model.njnt + model.nv + 8)
+    njmax = int(ncon * _condim_rows(model) + model.neq * 6 + model.njnt + model.nv
+                + 2 * model.ntendon + 8)
     with wp.ScopedDevice(device):
         dev = wp.get_device(device)
         free = int(dev.free_memory) if dev.is_cuda else None
@@ -176,14 +188,16 @@ def _data_bytes(mjw, model: mujoco.MjModel, nworld: int, nconmax: int, njmax: in
 
 @dataclasses.dataclass
 class BatchRecord:
-    """What one world recorded: ``time`` (n,) s, ``sensordata`` (n, nsensordata) per step
-    (float64 on the host), ``warnings`` ({} or {"warp_BADQACC": 1}) and the world's overflow
-    bits."""
+    """What one world recorded: ``time`` (n,) s and ``sensordata`` (n, nsensordata) per step
+    (float64 on the host), ``warnings`` ({} or {"warp_BADQACC": 1}) over the whole run and
+    ``warnings_at_cut`` over its steps before the batch's ``cut`` (what judges a trial that
+    ends there), and the world's buffer-overflow bits."""
 
     time: np.ndarray
     sensordata: np.ndarray
     warnings: dict
     overflow: int
+    warnings_at_cut: dict = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass
@@ -244,129 +258,193 @@ def batched_fields(mjw, models: list[mujoco.MjModel]) -> list[str]:
 
 
 class WarpBatch:
-    """Runs prepared trials of one scene as the worlds of MuJoCo Warp batches on ``device``."""
+    """Runs prepared trials of one scene as the worlds of MuJoCo Warp batches on ``device``.
+
+    ``sizing_``: the buffers of every batch (default: :func:`sizing` of each scene, kept per
+    scene; a rerun grows only the buffer that overflowed). One step (feed the controls, step,
+    record the sensors, count) is captured as a graph and replayed (on a CUDA device a CUDA
+    graph; Warp captures on its CPU device too), or launched directly where capture fails."""
 
     def __init__(self, device: str = "cuda", sizing_: Sizing | None = None):
         self.device = device
         self.wp, self.mjw = load(device)
-        self.sizing = sizing_
+        self.fixed = sizing_
+        self.sizing = sizing_  # the last batch's, for the provenance and the benchmark
+        self._sizings: dict = {}
         self.compile_seconds = 0.0  # the first step of each new batch shape (kernel compile)
         self.reruns = 0
+        self.captured = None  # whether the last batch's step ran as a captured graph
 
-    def run(self, trials: list, nstep: int, base: mujoco.MjModel | None = None
-            ) -> list[BatchRecord]:
-        """Steps [0, nstep) of every trial, in batches of at most ``sizing.worlds``; a batch
-        that overflows is rerun with grown buffers. ``trials``: valid PreparedTrials (their
-        models are compared with the first's), or :class:`World` s of ``base``."""
+    @property
+    def sizings(self) -> list[Sizing]:
+        """The sizing of every scene this batch has run, as grown."""
+        return list(self._sizings.values())
+
+    def scene_sizing(self, base: mujoco.MjModel) -> Sizing:
+        """The sizing of ``base``'s scene: the fixed one, else :func:`sizing` of it, kept (and
+        grown when a batch of it overflowed)."""
+        key = (base.nq, base.nv, base.nbody, base.ngeom, base.nsensordata, base.nu)
+        if self.fixed is not None:
+            return self._sizings.get(key, self.fixed)
+        if key not in self._sizings:
+            self._sizings[key] = sizing(base, self.device)
+        return self._sizings[key]
+
+    def run(self, trials: list, nstep: int, base: mujoco.MjModel | None = None,
+            cut: int | None = None) -> list[BatchRecord]:
+        """Steps [0, nstep) of every trial, in batches of at most the scene's sizing's worlds;
+        a batch that overflows a buffer is rerun with that buffer grown. ``trials``: valid
+        PreparedTrials (their models are compared with the first's), or :class:`World` s of
+        ``base``. ``cut``: a step at which the solver's warm start is cleared, as the C path's
+        second rollout starts without one (:meth:`graspsim.sim.rollout.TrialRunner.run` splits
+        its trials at the end of the lift), and the unstable-physics flags are read for the
+        trials judged there."""
         if not trials:
             return []
         if base is None:
             base = trials[0].model
             trials = [World(t.state, t.ctrl, model_changes(base, t.model)) for t in trials]
-        size = self.sizing or sizing(base, self.device)
+        key = (base.nq, base.nv, base.nbody, base.ngeom, base.nsensordata, base.nu)
+        size = self.scene_sizing(base)
         out: list[BatchRecord] = []
         k = 0
         while k < len(trials):
             chunk = trials[k:k + size.worlds]
             for _ in range(MAX_GROWTH + 1):
-                records = self._run(base, chunk, nstep, size)
-                if not any(r.overflow for r in records):
+                records = self._run(base, chunk, nstep, size, cut)
+                grow = sorted({name for r in records for name, bits in self._buffers().items()
+                               if r.overflow & bits})
+                if not grow:
                     break
                 self.reruns += 1
-                size = size.grown()
+                tried, size = size, size.grown(grow)
                 chunk = trials[k:k + size.worlds]
             else:
                 raise WarpOverflow(
                     f"a batch of {len(chunk)} worlds still overflowed its buffers with "
-                    f"nconmax {size.nconmax} and njmax {size.njmax}: lower the worlds per "
-                    "batch or report the scene")
+                    f"nconmax {tried.nconmax}, njmax {tried.njmax} and contact-sensor maxmatch "
+                    f"{tried.maxmatch}: lower the worlds per batch or report the scene")
             out += records
             k += len(chunk)
-        self.sizing = size
+        self._sizings[key] = self.sizing = size
         return out
 
-    def _run(self, base: mujoco.MjModel, worlds: list[World], nstep: int,
-             size: Sizing) -> list[BatchRecord]:
-        wp, mjw = self.wp, self.mjw
-        from graspsim.sim.warp_kernels import advance, feed, record
+    def _buffers(self) -> dict[str, int]:
+        bits = self.mjw.OverflowType
+        return {name: int(sum(int(getattr(bits, b)) for b in names if hasattr(bits, b)))
+                for name, names in _BUFFER_BITS.items()}
 
-        n = len(worlds)
+    def _model_and_data(self, base: mujoco.MjModel, worlds: list[World], size: Sizing):
+        """The batch's Model (per-world fields assigned) and Data (per-world start states)."""
+        wp, mjw = self.wp, self.mjw
         from mujoco_warp._src import types
 
+        n = len(worlds)
         known = {f.name for f in dataclasses.fields(types.Model)}  # the rest Warp never reads
         fields = sorted({name for w in worlds for name in w.changes} & known)
         unbatched = sorted(set(fields) - set(batchable(mjw)))
         if unbatched:
             raise GraspsimError(f"the trials' models differ in {unbatched}, which MuJoCo Warp "
                                 "cannot hold per world: run them with backend = \"mujoco\"")
+        wm = mjw.put_model(base, batch_sizes={f: n for f in fields})
+        for f in fields:
+            arr = getattr(wm, f)
+            host = np.stack([w.changes.get(f, getattr(base, f)) for w in worlds])
+            arr.assign(host.reshape(n, *arr.shape[1:], *np.shape(getattr(base, f))[1:]))
+        wm.opt.warn_overflow = 0  # detected below, from Data.overflow, not printed
+        wm.opt.contact_sensor_maxmatch = size.maxmatch
+        if wp.get_device(self.device).is_cuda:  # conditional graph nodes need CUDA 12.4+
+            wm.opt.graph_conditional = bool(wp.is_conditional_graph_supported())
+        # one MjData unpacks every world's state (the layout depends only on the sizes)
+        data = mujoco.MjData(base)
+        names = [name for name in ("qpos", "qvel", "act", "mocap_pos", "mocap_quat")
+                 if getattr(data, name).size]
+        starts = {name: np.empty((n, *getattr(data, name).shape)) for name in names}
+        times = np.empty(n, dtype=np.float32)
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        datas = []
-        for w in worlds:  # the state's layout depends only on the model's sizes
-            d = mujoco.MjData(base)
-            mujoco.mj_setState(base, d, w.state, spec)
-            datas.append(d)
+        for k, w in enumerate(worlds):
+            mujoco.mj_setState(base, data, w.state, spec)
+            for name in names:
+                starts[name][k] = getattr(data, name)
+            times[k] = data.time
+        mujoco.mj_setState(base, data, worlds[0].state, spec)
+        wd = mjw.put_data(base, data, nworld=n, nconmax=size.nconmax, njmax=size.njmax)
+        for name in names:
+            getattr(wd, name).assign(starts[name])
+        wd.time.assign(times)
+        return wm, wd
+
+    def _run(self, base: mujoco.MjModel, worlds: list[World], nstep: int, size: Sizing,
+             cut: int | None) -> list[BatchRecord]:
+        wp, mjw = self.wp, self.mjw
+        from graspsim.sim.warp_kernels import advance, feed, record
+
+        n, nu, ns = len(worlds), base.nu, base.nsensordata
+        bounds = sorted({0, nstep, *range(0, nstep, CHUNK_STEPS),
+                         *([cut] if cut is not None and 0 < cut < nstep else [])})
         with wp.ScopedDevice(self.device):
-            wm = mjw.put_model(base, batch_sizes={f: n for f in fields})
-            for f in fields:
-                arr = getattr(wm, f)
-                arr.assign(np.stack([w.changes.get(f, getattr(base, f)) for w in worlds])
-                           .reshape(arr.numpy().shape))
-            wm.opt.warn_overflow = 0  # detected below, from Data.overflow, not printed
-            wd = mjw.put_data(base, datas[0], nworld=n, nconmax=size.nconmax, njmax=size.njmax)
-            for name in ("qpos", "qvel", "act", "mocap_pos", "mocap_quat"):
-                arr = getattr(wd, name)
-                if arr.size:
-                    arr.assign(np.stack([getattr(d, name) for d in datas])
-                               .reshape(arr.numpy().shape))
-            wd.time.assign(np.array([d.time for d in datas], dtype=np.float32))
-            nu, ns = base.nu, base.nsensordata
+            wm, wd = self._model_and_data(base, worlds, size)
             steps = wp.zeros(1, dtype=int)
             ctrl = wp.zeros((n, CHUNK_STEPS, nu), dtype=float)
             rec = wp.zeros((n, CHUNK_STEPS, ns), dtype=float)
-            host = np.empty((n, nstep, ns))
+            host = np.empty((n, nstep, ns), dtype=np.float32)
+            at_cut = None
+
+            def one_step():
+                wp.launch(feed, dim=(n, nu), inputs=[ctrl, steps], outputs=[wd.ctrl])
+                mjw.step(wm, wd)
+                wp.launch(record, dim=(n, ns), inputs=[wd.sensordata, steps], outputs=[rec])
+                wp.launch(advance, dim=1, inputs=[steps])
+
             graph = None
             t0 = time.perf_counter()
-            for start in range(0, nstep, CHUNK_STEPS):
-                stop = min(nstep, start + CHUNK_STEPS)
+            for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
+                if start == cut:
+                    at_cut = wd.overflow.numpy().copy()
+                    wd.qacc_warmstart.zero_()  # as the C path's second rollout starts
                 block = np.zeros((n, CHUNK_STEPS, nu), dtype=np.float32)
                 block[:, :stop - start] = np.stack([w.ctrl[start:stop] for w in worlds])
                 ctrl.assign(block)
                 steps.zero_()
-
-                def one_step():
-                    wp.launch(feed, dim=(n, nu), inputs=[ctrl, steps], outputs=[wd.ctrl])
-                    mjw.step(wm, wd)
-                    wp.launch(record, dim=(n, ns), inputs=[wd.sensordata, steps],
-                              outputs=[rec])
-                    wp.launch(advance, dim=1, inputs=[steps])
-
                 for k in range(stop - start):
                     if graph is not None:
                         wp.capture_launch(graph)
                     elif start == 0 and k == 0:
-                        one_step()  # compiles every kernel of this batch's shapes
+                        one_step()  # compiles the kernels of this batch's shapes
                         wp.synchronize()
                         self.compile_seconds += time.perf_counter() - t0
-                        if wp.get_device(self.device).is_cuda:
-                            with wp.ScopedCapture() as capture:
-                                one_step()
-                            graph = capture.graph  # captured, not run: step 1 is next
+                        graph = self._capture(one_step)  # captured, not run: step 1 next
                     else:
                         one_step()
                 host[:, start:stop] = rec.numpy()[:, :stop - start]
             overflow = wd.overflow.numpy()
-        return self._records(worlds, host, overflow, base.opt.timestep)
+        self.captured = graph is not None
+        return self._records(worlds, host, overflow, at_cut, base.opt.timestep)
 
-    def _records(self, worlds, host, overflow, dt) -> list[BatchRecord]:
-        bits = self.mjw.OverflowType
-        buffer = int(sum(int(getattr(bits, b)) for b in _BUFFER_BITS if hasattr(bits, b)))
-        bad = int(bits.BADQACC)
+    def _capture(self, one_step):
+        """One step captured as a graph, or None where this device or build cannot capture."""
+        wp = self.wp
+        try:
+            with wp.ScopedCapture() as capture:
+                one_step()
+        except Exception:  # noqa: BLE001 - capture unsupported here: launch step by step
+            return None
+        return capture.graph
+
+    def _records(self, worlds, host, overflow, at_cut, dt) -> list[BatchRecord]:
+        buffer = int(sum(self._buffers().values()))
+        bad = int(self.mjw.OverflowType.BADQACC)
         out = []
         nstep = host.shape[1]
+
+        def warned(flags) -> dict:
+            return {"warp_BADQACC": 1} if int(flags) & bad else {}
+
         for k, w in enumerate(worlds):
             start = float(w.state[0])
             stamps = start + dt * np.arange(1, nstep + 1)
             flags = int(overflow[k])
-            out.append(BatchRecord(stamps, host[k], {"warp_BADQACC": 1} if flags & bad else {},
-                                   flags & buffer))
+            out.append(BatchRecord(stamps, host[k].astype(np.float64), warned(flags),
+                                   flags & buffer,
+                                   warned(flags if at_cut is None else at_cut[k])))
         return out

@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from graspsim.errors import GraspsimError
 from graspsim.schema import held
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.grasp import Grasp
@@ -62,7 +63,8 @@ class WarpTrialRunner(TrialRunner):
                 outcomes[i] = TrialOutcome("invalid", p.invalid, perturbation=p.perturbation)
             else:
                 runnable.append(i)
-        records = self.batch.run([prepared[i] for i in runnable], self.line.steps)
+        records = self.batch.run([prepared[i] for i in runnable], self.line.steps,
+                                 cut=self.line.stop("lift"))
         for i, out in zip(runnable, self.judge([prepared[i] for i in runnable], records),
                           strict=True):
             outcomes[i] = out
@@ -71,15 +73,17 @@ class WarpTrialRunner(TrialRunner):
     def judge(self, trials: list, records: list) -> list[TrialOutcome]:
         """The outcomes of valid ``trials`` (PreparedTrial or PreparedWorld) from their batch
         records (BatchRecord), by the C path's rule: a trial that failed at the lift is judged
-        on its record up to there."""
+        on its record up to there, and on what MuJoCo Warp flagged up to there
+        (``warnings_at_cut``), as the C path never steps it further."""
         split = self.line.stop("lift")
         outcomes = []
         for trial, rec in zip(trials, records, strict=True):
-            stamps, sensors = rec.time, rec.sensordata
+            stamps, sensors, warnings = rec.time, rec.sensordata, rec.warnings
             if self._failed_at_lift(sensors[split - 1]):  # the C path stops such a trial here
                 stamps, sensors = stamps[:split], sensors[:split]
+                warnings = rec.warnings_at_cut
             out = judge_trial(self.scene.sensor, stamps, sensors, trial.palm_positions,
-                              self.rest_height, self.line, self.config, rec.warnings,
+                              self.rest_height, self.line, self.config, warnings,
                               self.scene.link_bodies)
             out.perturbation = trial.perturbation
             outcomes.append(out)
@@ -89,7 +93,8 @@ class WarpTrialRunner(TrialRunner):
                    pool=None) -> list:
         """The trials of every grasp (trial i of grasp g perturbed by ``default_rng([seeds[g],
         i])``, as :meth:`TrialRunner.shake`) run together; per grasp its ShakeResult (no closed
-        state, no nominal trial) or the exception that preparing it raised. ``seconds`` is the
+        state; the nominal trial, on the C path, where ``[shake] nominal_trial`` asks for it)
+        or the PreparationError that preparing it raised. ``seconds`` is the
         batch's wall time shared equally by its grasps.
 
         ``pool``: a ``concurrent.futures`` executor of processes to prepare the grasps' trials
@@ -99,24 +104,26 @@ class WarpTrialRunner(TrialRunner):
         jobs = [(grasp.object, self.config, grasp.hand, grasp, trials, seed)  # pickled as is
                 for grasp, seed in zip(grasps, seeds, strict=True)]
         prepared = list(pool.map(prepare_task, jobs, chunksize=max(1, len(jobs) // 64))) \
-            if pool is not None else [prepare_worlds(self, g, trials, seed)
+            if pool is not None else [_prepared_or_error(self, g, trials, seed)
                                       for g, seed in zip(grasps, seeds, strict=True)]
-        worlds, spans = [], []
+        worlds, spans, nominals = [], [], []
         for item in prepared:
             if isinstance(item, BaseException):
                 spans.append(item)
+                nominals.append(None)
                 continue
-            spans.append((len(worlds), len(worlds) + len(item)))
-            worlds += item
+            spans.append((len(worlds), len(worlds) + len(item.worlds)))
+            worlds += item.worlds
+            nominals.append(item.nominal)
         runnable = [w for w in worlds if not w.invalid]
         records = iter(self.batch.run([w.world for w in runnable], self.line.steps,
-                                      base=self.scene.model))
+                                      base=self.scene.model, cut=self.line.stop("lift")))
         judged = iter(self.judge(runnable, [next(records) for _ in runnable]))
         outcomes = [TrialOutcome("invalid", w.invalid, perturbation=w.perturbation)
                     if w.invalid else next(judged) for w in worlds]
         seconds = (time.perf_counter() - start) / max(1, len(grasps))
         results = []
-        for grasp, seed, span in zip(grasps, seeds, spans, strict=True):
+        for grasp, seed, span, nominal in zip(grasps, seeds, spans, nominals, strict=True):
             if isinstance(span, BaseException):
                 results.append(span)
                 continue
@@ -125,8 +132,22 @@ class WarpTrialRunner(TrialRunner):
             rate = sum(o.success for o in valid) / len(valid) if valid else None
             label = None if rate is None else bool(held(rate, self.config.success_threshold))
             results.append(ShakeResult(grasp, mine, rate, label, None, seed, self.config,
-                                       seconds, None, self.backend))
+                                       seconds, nominal, self.backend))
         return results
+
+
+@dataclasses.dataclass
+class PreparedGrasp:
+    """A grasp's trials prepared for a batch (:func:`prepare_worlds`), and its nominal trial's
+    outcome where ``[shake] nominal_trial`` asks for one (run on MuJoCo's C library, as
+    :meth:`TrialRunner.shake` runs it)."""
+
+    worlds: list
+    nominal: TrialOutcome | None = None
+
+
+class PreparationError(GraspsimError):
+    """What preparing a grasp's trials raised, as a message that any process can unpickle."""
 
 
 @dataclasses.dataclass
@@ -142,10 +163,11 @@ class PreparedWorld:
 
 
 def prepare_worlds(runner: TrialRunner, grasp: Grasp, trials: int, seed: int
-                   ) -> list[PreparedWorld]:
+                   ) -> PreparedGrasp:
     """The ``trials`` of ``grasp`` as :meth:`TrialRunner.prepare` prepares them (trial i
     perturbed by ``default_rng([seed, i])``), each as a World of ``runner.scene.model``:
-    float32 controls (what MuJoCo Warp steps with) and the model fields its copy changed."""
+    float32 controls (what MuJoCo Warp steps with) and the model fields its copy changed; with
+    ``[shake] nominal_trial``, the nominal trial run on the C path."""
     from graspsim.sim.warp_batch import World, model_changes
 
     model, hand, palm = runner.grasp_model(grasp)
@@ -157,7 +179,18 @@ def prepare_worlds(runner: TrialRunner, grasp: Grasp, trials: int, seed: int
             p.state, p.ctrl.astype(np.float32),
             model_changes(runner.scene.model, p.model))
         out.append(PreparedWorld(world, p.palm_positions, p.perturbation, p.invalid))
-    return out
+    nominal = runner.run_nominal(runner.prepare(grasp, model, hand, palm, None)) \
+        if runner.config.nominal_trial else None
+    return PreparedGrasp(out, nominal)
+
+
+def _prepared_or_error(runner: TrialRunner, grasp: Grasp, trials: int, seed: int):
+    """:func:`prepare_worlds`, or the PreparationError that says what it raised (one bad grasp
+    must not end the batch)."""
+    try:
+        return prepare_worlds(runner, grasp, trials, seed)
+    except Exception as exc:  # noqa: BLE001 - reported per grasp
+        return PreparationError(f"{type(exc).__name__}: {exc}")
 
 
 _PREPARERS: dict = {}
@@ -174,6 +207,6 @@ def prepare_task(job: tuple):
         key = (name, config, hand)
         if key not in _PREPARERS:
             _PREPARERS[key] = TrialRunner(shake_scene(name, config.scene, hand), config)
-        return prepare_worlds(_PREPARERS[key], grasp, trials, seed)
     except Exception as exc:  # noqa: BLE001 - returned to the batch, reported per grasp
-        return exc
+        return PreparationError(f"{type(exc).__name__}: {exc}")
+    return _prepared_or_error(_PREPARERS[key], grasp, trials, seed)
