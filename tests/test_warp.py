@@ -3,8 +3,8 @@
 Real MuJoCo Warp and real MuJoCo, small cases: the soda can's reference grasps under the "lean"
 protocol (1,033 steps of 3 ms), a few worlds per batch. MuJoCo Warp computes in float32, the C
 path in float64, so poses agree within stated tolerances, not bit for bit; outcomes agree.
-Warp's CPU kernels compile in about 45 s the first time (a cold kernel cache), a few seconds
-after that; every test here shares one batch run where it can.
+Warp's CPU kernels compile the first time (this file: 86 s with a cold kernel cache, 21 s warm,
+on 2 cores); every test here shares one batch run where it can.
 """
 
 from __future__ import annotations
