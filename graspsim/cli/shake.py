@@ -68,7 +68,8 @@ def cmd_shake(args: argparse.Namespace) -> int:
     rate = "n/a" if result.success_rate is None else f"{result.success_rate:.0%}"
     print(f"{grasp.object} {grasp.name or '(grasp file)'}: success rate {rate} over "
           f"{sum(t.valid for t in result.trials)} valid trials, label {result.label}, "
-          f"{result.seconds:.1f} s")
+          f"{result.seconds:.1f} s" + ("" if result.backend == "mujoco" else
+                                       f" on {result.backend} ({config.warp_device})"))
     for i, t in enumerate(result.trials):
         slip = ("" if t.slip_total is None else
                 f"slip {1000 * t.slip_total[0]:.1f} mm / {t.slip_total[1]:.1f} deg")

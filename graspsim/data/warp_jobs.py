@@ -90,11 +90,16 @@ class WarpExecutor:
 
     def run(self, tasks: Iterable[Task]) -> Iterator[dict]:
         """Records of ``tasks`` as they are done: "score" tasks as the CPU executor gives them,
-        "full" and "shake" tasks once their chunk has been shaken."""
+        "full" and "shake" tasks once their chunk has been shaken. A chunk is shaken when it is
+        full or when the last of its object's grasps has been scored, so the device shakes one
+        object while the pool scores the next (the job's tasks come object by object)."""
         tasks = list(tasks)
         direct = [t for t in tasks if t.stage == "shake"]
         scored = [t.scoring() if t.stage == "full" else t for t in tasks if t.stage != "shake"]
         full = {t.grasp_id: t for t in tasks if t.stage == "full"}
+        left: dict[tuple, int] = {}  # full tasks of each chunk key whose scores are to come
+        for task in full.values():
+            left[self._key(task)] = left.get(self._key(task), 0) + 1
         waiting: dict[tuple, list] = {}
         for task in direct:
             check_task(task.object, task.hand, task.expected)
@@ -118,15 +123,27 @@ class WarpExecutor:
             if isinstance(item, BaseException):
                 raise item
             task = full.get(item.get("grasp_id"))
-            if task is None or not _shakeable(item):
-                yield item  # a "score" task's record, or a grasp that was not sampled
+            if task is None:
+                yield item  # a "score" task's record
                 continue
-            yield from self._add(waiting, task, item)
+            key = self._key(task)
+            left[key] -= 1
+            if _shakeable(item):
+                yield from self._add(waiting, task, item)
+            else:
+                yield item  # a grasp that was not sampled, or whose scoring raised
+            if not left[key] and key in waiting:  # the object's last grasp: shake it now
+                yield from self._shake(waiting.pop(key))
         for key in list(waiting):
             yield from self._shake(waiting.pop(key))
 
+    @staticmethod
+    def _key(task: Task) -> tuple:
+        """What the grasps of one batch share: object, shake settings, hand, trials."""
+        return (task.object, task.shake, task.hand, task.trials)
+
     def _add(self, waiting: dict, task: Task, record: dict) -> Iterator[dict]:
-        key = (task.object, task.shake, task.hand, task.trials)
+        key = self._key(task)
         waiting.setdefault(key, []).append((task, record))
         if len(waiting[key]) >= self._chunk(task):
             yield from self._shake(waiting.pop(key))
