@@ -24,8 +24,9 @@ from graspsim.sim.warp_batch import (  # noqa: E402
     Sizing,
     WarpBatch,
     WarpUnavailable,
-    batched_fields,
+    batchable,
     load,
+    model_changes,
     sizing,
 )
 from graspsim.sim.warp_runner import WarpTrialRunner  # noqa: E402
@@ -97,7 +98,9 @@ def test_full_trials_end_as_on_the_c_path(batch_case):
 def test_worlds_of_one_batch_carry_their_own_mass_and_friction(batch_case):
     trials, records = batch_case["trials"], batch_case["records"]
     _, mjw = load("cpu")
-    fields = batched_fields(mjw, [t.model for t in trials])
+    # what differs from the first world's model and MuJoCo Warp holds per world
+    fields = {name for t in trials[1:] for name in model_changes(trials[0].model, t.model)}
+    fields &= set(batchable(mjw))
     for name in ("body_mass", "body_inertia", "geom_friction", "body_pos"):
         assert name in fields  # mass, friction and the wrist mount differ between worlds
     body = batch_case["scene"].object_body

@@ -149,7 +149,7 @@ class WarpExecutor:
             yield from self._shake(waiting.pop(key))
 
     def _shake(self, pending: list) -> Iterator[dict]:
-        from graspsim.data.record import record_grasp, shaken_record, tested_record, untested_error
+        from graspsim.data.record import record_grasp, shaken_record, tested_record
 
         task = pending[0][0]
         runner = self._runner(task)
@@ -172,8 +172,7 @@ class WarpExecutor:
         seconds = (time.perf_counter() - start) / max(1, len(ready))
         for (t, record), result in zip(ready, results, strict=True):
             if isinstance(result, BaseException):
-                yield (untested_error(record, result, seconds, t.role, t.batch) if t.stage ==
-                       "shake" else self._error(t, record, result, seconds))
+                yield self._error(t, record, result, seconds)
             elif t.stage == "shake":
                 yield tested_record(record, result, seconds, t.role, t.batch)
             else:

@@ -46,10 +46,8 @@ def run_trials(runner, grasp, indices: list[int], seed: int) -> list:
 def with_trials(result, replaced: dict):
     """``result`` (a ShakeResult) with the outcomes of ``replaced`` (trial index -> outcome) in
     their places, and its success rate and label recomputed."""
-    from graspsim.schema import held
+    from graspsim.sim.rollout import rate_and_label
 
     trials = [replaced.get(i, o) for i, o in enumerate(result.trials)]
-    valid = [o for o in trials if o.valid]
-    rate = sum(o.success for o in valid) / len(valid) if valid else None
-    label = None if rate is None else bool(held(rate, result.config.success_threshold))
+    rate, label = rate_and_label(trials, result.config.success_threshold)
     return dataclasses.replace(result, trials=trials, success_rate=rate, label=label)

@@ -49,17 +49,16 @@ def reflexes(pressing: list[bool], probability: float, seed: int) -> list[bool]:
 
 def with_reflexes(result, stopped: list[bool]):
     """``result`` (a ShakeResult) with each valid trial the reflex ``stopped`` a failure that
-    never lifted the object, and its success rate and label recomputed."""
+    never lifted the object, and its success rate and label recomputed
+    (:func:`graspsim.physical.priors.with_trials`)."""
     import dataclasses
 
-    from graspsim.schema import held
+    from graspsim.physical.priors import with_trials
 
-    trials = [dataclasses.replace(o, status="failure", failure_mode="never_lifted",
-                                  failure_phase="lift", failure_time=None,
-                                  reason="Franka's collision reflex stopped the approach on the "
-                                  "board (ReplaySetup.reflex)")
-              if stop and o.valid else o for o, stop in zip(result.trials, stopped, strict=True)]
-    valid = [o for o in trials if o.valid]
-    rate = sum(o.status == "success" for o in valid) / len(valid) if valid else None
-    label = None if rate is None else bool(held(rate, result.config.success_threshold))
-    return dataclasses.replace(result, trials=trials, success_rate=rate, label=label)
+    return with_trials(result, {
+        i: dataclasses.replace(o, status="failure", failure_mode="never_lifted",
+                               failure_phase="lift", failure_time=None,
+                               reason="Franka's collision reflex stopped the approach on the "
+                               "board (ReplaySetup.reflex)")
+        for i, (o, stop) in enumerate(zip(result.trials, stopped, strict=True))
+        if stop and o.valid})

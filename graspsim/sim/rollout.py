@@ -407,11 +407,18 @@ class TrialRunner:
                 nominal = self.run_nominal(unperturbed, closing)
             if with_closed:
                 closed = self.close(grasp, unperturbed, closing)
-        valid = [o for o in outcomes if o.valid]
-        rate = sum(o.success for o in valid) / len(valid) if valid else None
-        label = None if rate is None else bool(held(rate, self.config.success_threshold))
+        rate, label = rate_and_label(outcomes, self.config.success_threshold)
         return ShakeResult(grasp, outcomes, rate, label, closed, seed, self.config,
                            time.perf_counter() - start, nominal, self.backend)
+
+
+def rate_and_label(trials: list[TrialOutcome], threshold: float
+                   ) -> tuple[float | None, bool | None]:
+    """The success rate over the valid ``trials`` and its label (:func:`graspsim.schema.held`
+    at ``threshold``); (None, None) without a valid trial."""
+    valid = [o for o in trials if o.valid]
+    rate = sum(o.success for o in valid) / len(valid) if valid else None
+    return rate, None if rate is None else bool(held(rate, threshold))
 
 
 def _warnings_of(datas: list[mujoco.MjData]) -> dict[str, int]:

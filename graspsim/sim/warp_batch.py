@@ -222,12 +222,12 @@ def batchable(mjw) -> tuple[str, ...]:
                  and getattr(f.type, "shape", ())[:1] == ("*",))
 
 
-def model_changes(base: mujoco.MjModel, model: mujoco.MjModel, names=None) -> dict:
-    """The array fields (of ``names``; default every array field of MjModel) in which ``model``
-    differs from ``base``: name -> a copy. Computed without MuJoCo Warp (a worker process's);
-    the batch keeps those MuJoCo Warp's Model has and refuses those it cannot hold per world."""
+def model_changes(base: mujoco.MjModel, model: mujoco.MjModel) -> dict:
+    """The array fields of MjModel in which ``model`` differs from ``base``: name -> a copy.
+    Computed without MuJoCo Warp (a worker process's); the batch keeps those MuJoCo Warp's Model
+    has and refuses those it cannot hold per world."""
     out = {}
-    for name in names if names is not None else _array_fields(base):
+    for name in _array_fields(base):
         ref = getattr(base, name, None)
         if isinstance(ref, np.ndarray):
             value = getattr(model, name)
@@ -244,17 +244,6 @@ def _array_fields(model: mujoco.MjModel) -> list[str]:
         _ARRAY_FIELDS.extend(n for n in dir(model) if not n.startswith("_")
                              and isinstance(getattr(model, n, None), np.ndarray))
     return _ARRAY_FIELDS
-
-
-def batched_fields(mjw, models: list[mujoco.MjModel]) -> list[str]:
-    """The batchable Model fields whose values differ between ``models``."""
-    base, out = models[0], []
-    for name in batchable(mjw):
-        ref = getattr(base, name, None)
-        if isinstance(ref, np.ndarray) and any(
-                not np.array_equal(getattr(m, name), ref) for m in models[1:]):
-            out.append(name)
-    return out
 
 
 class WarpBatch:
@@ -280,10 +269,14 @@ class WarpBatch:
         """The sizing of every scene this batch has run, as grown."""
         return list(self._sizings.values())
 
+    @staticmethod
+    def _scene_key(base: mujoco.MjModel) -> tuple:
+        return (base.nq, base.nv, base.nbody, base.ngeom, base.nsensordata, base.nu)
+
     def scene_sizing(self, base: mujoco.MjModel) -> Sizing:
         """The sizing of ``base``'s scene: the fixed one, else :func:`sizing` of it, kept (and
         grown when a batch of it overflowed)."""
-        key = (base.nq, base.nv, base.nbody, base.ngeom, base.nsensordata, base.nu)
+        key = self._scene_key(base)
         if self.fixed is not None:
             return self._sizings.get(key, self.fixed)
         if key not in self._sizings:
@@ -304,7 +297,6 @@ class WarpBatch:
         if base is None:
             base = trials[0].model
             trials = [World(t.state, t.ctrl, model_changes(base, t.model)) for t in trials]
-        key = (base.nq, base.nv, base.nbody, base.ngeom, base.nsensordata, base.nu)
         size = self.scene_sizing(base)
         out: list[BatchRecord] = []
         k = 0
@@ -326,7 +318,7 @@ class WarpBatch:
                     f"{tried.maxmatch}: lower the worlds per batch or report the scene")
             out += records
             k += len(chunk)
-        self._sizings[key] = self.sizing = size
+        self._sizings[self._scene_key(base)] = self.sizing = size
         return out
 
     def _buffers(self) -> dict[str, int]:

@@ -23,11 +23,10 @@ import time
 import numpy as np
 
 from graspsim.errors import GraspsimError
-from graspsim.schema import held
 from graspsim.sim.config import ShakeConfig
 from graspsim.sim.grasp import Grasp
 from graspsim.sim.outcome import TrialOutcome, judge_trial
-from graspsim.sim.rollout import PreparedTrial, ShakeResult, TrialRunner
+from graspsim.sim.rollout import PreparedTrial, ShakeResult, TrialRunner, rate_and_label
 from graspsim.sim.scene import ShakeScene
 from graspsim.sim.trajectory import perturbation
 
@@ -128,9 +127,7 @@ class WarpTrialRunner(TrialRunner):
                 results.append(span)
                 continue
             mine = outcomes[span[0]:span[1]]
-            valid = [o for o in mine if o.valid]
-            rate = sum(o.success for o in valid) / len(valid) if valid else None
-            label = None if rate is None else bool(held(rate, self.config.success_threshold))
+            rate, label = rate_and_label(mine, self.config.success_threshold)
             results.append(ShakeResult(grasp, mine, rate, label, None, seed, self.config,
                                        seconds, nominal, self.backend))
         return results
