@@ -7,6 +7,10 @@ sheet (0: the recorded poses and the Franka Hand's 70 N as they are):
 
 - ``recorded``: the recorded tcp poses, the Franka Hand's data-sheet 70 N continuous force,
   graspsim's per-trial noise (3 mm / 2 deg). Complexity 0.
+- ``recorded_stop``: the recorded poses and 70 N with the approach stopped at contact (below):
+  the uncalibrated replay of issue 37 (graspsim's shake, no offset, the gripper's own force, a
+  hand below the board or with its palm in the object retreated along its approach).
+  Complexity 1.
 - ``commanded``: the grasp server's own grasp force, 20 N (``grasp(width, velocity=0.5,
   force=20)`` in GRASPA-test's Panda grasp server). Complexity 1.
 - ``commanded_stop``: and the approach stopped where the real arm stops: where the hand meets
@@ -54,11 +58,21 @@ lifted grasps, rejected every candidate: 6 of GRASPA's recorded poses, 3 of them
 the palm inside the chips can, the cracker box or the mustard bottle even 6 cm back along the
 approach, where no stop along it can clear them; every candidate keeps those.)
 
+**Each under every protocol** (``--protocol``, one run each; :data:`PROTOCOLS`): GRASPA's
+stability trajectory (``graspa``, the names as they are), graspsim's grasp-and-shake judged by
+graspsim's label (``shake``, ``NAME/shake``: an object that slid 3 cm or turned 45 deg in the
+hand failed) and the same shake judged as GRASPA judged its trials (``held``, ``NAME/held``:
+lifted and still in the hand at the end, the slip limits opened as the stability trajectory
+always has them; GRASPA's camera never measured a slide in the hand). No protocol is fitted to
+the outcomes, so it adds nothing to a candidate's complexity; setting and protocol are chosen
+jointly, every protocol's rows that ``--rows`` holds among the candidates.
+
 **Then the choice,** by :func:`graspsim.physical.crossval.select`: leave one object out (nine
 folds; each fold's choice ranked by the mean balanced accuracy over the other objects, the
 simplest within one standard error winning), and leave one layout out beside it.
 
     .venv/bin/python experiments/graspa_candidates.py runs/graspa.parquet --trials 4 \\
+        --protocol held --rows graspa.rows.json shake.rows.json \\
         --out experiments/physical/graspa_candidates.json
 
 One JSON object: the candidates, their consistency counts and rejections, the selections (leave
@@ -87,6 +101,8 @@ CANDIDATES = {
                  "board_stop": False, "palm_stop": False, "reflex": 0.0,
                  "soft_contact": False, "wrist_impedance": False},
 }
+CANDIDATES["recorded_stop"] = {**CANDIDATES["recorded"], "complexity": 1, "board_stop": True,
+                               "palm_stop": True}
 CANDIDATES["commanded"] = {**CANDIDATES["recorded"], "complexity": 1, "grip_force": 20.0}
 CANDIDATES["commanded_stop"] = {**CANDIDATES["commanded"], "complexity": 2, "board_stop": True,
                                 "palm_stop": True}
@@ -108,6 +124,10 @@ CANDIDATES["commanded_stop_priors"] = {**CANDIDATES["commanded_stop"], "complexi
 CANDIDATES["fitted"] = {**CANDIDATES["commanded"], "complexity": 3,
                              "pose_offset": [0.000478, -0.011035, -0.010944],
                              "pad_move_bound": 0.0152}
+#: The protocols a candidate is replayed under, and the suffix of its name in the record:
+#: GRASPA's stability trajectory (no suffix: the first record's names), graspsim's
+#: grasp-and-shake judged by graspsim's label, and the shake judged as GRASPA judged its trials.
+PROTOCOLS = {"graspa": "", "shake": "/shake", "held": "/held"}
 #: Labels scored: graspsim's (>= 0.8 of the trials) and a single execution's (>= 0.5).
 LABELS = {"": None, "@0.5": 0.5}
 #: Share of the robot's lifted grasps whose unperturbed hand may be impossible.
@@ -117,7 +137,18 @@ FROM_REPLAY = ("sim_success_rate", "sim_label", "impossible_nominal", "impossibl
                "board_depth", "palm_depth", "pad_case", "board_case")
 
 
-def _one(row: dict, trials: int, seed: int, candidate: dict) -> dict:
+def split_name(key: str) -> tuple[str, str]:
+    """(candidate, protocol) of a record's name: ``"commanded_stop/held"`` is
+    ``("commanded_stop", "held")``, a name without a suffix GRASPA's stability trajectory."""
+    base, _, suffix = key.partition("/")
+    protocol = next((p for p, s in PROTOCOLS.items() if s == ("/" + suffix if suffix else "")),
+                    None)
+    if base not in CANDIDATES or protocol is None:
+        raise KeyError(f"{key!r} is no candidate under a known protocol")
+    return base, protocol
+
+
+def _one(row: dict, trials: int, seed: int, candidate: dict, protocol: str = "graspa") -> dict:
     from graspsim.assets.objects import load
     from graspsim.errors import GraspsimError
     from graspsim.physical.replay import replay
@@ -126,14 +157,16 @@ def _one(row: dict, trials: int, seed: int, candidate: dict) -> dict:
 
     try:
         out = replay(row, ShakeConfig(), trials, seed, model=load(row["object"]), scored=False,
-                     protocol=StabilityProtocol(), setup=setup_of(candidate), check_poses=True)
+                     protocol=StabilityProtocol() if protocol == "graspa" else None,
+                     setup=setup_of(candidate, protocol == "held"), check_poses=True)
     except GraspsimError:
         return {"trial_id": row["trial_id"]}
     return {"trial_id": row["trial_id"], **{k: out.get(k) for k in FROM_REPLAY}}
 
 
-def setup_of(candidate: dict):
-    """The candidate as a :class:`graspsim.physical.setup.ReplaySetup`."""
+def setup_of(candidate: dict, held: bool = False):
+    """The candidate as a :class:`graspsim.physical.setup.ReplaySetup` (``held``: judged
+    still held, as GRASPA judged its trials)."""
     from graspsim.physical.setup import ReplaySetup
 
     return ReplaySetup("candidate", candidate["pose_offset"], candidate["grip_force"],
@@ -142,11 +175,12 @@ def setup_of(candidate: dict):
                        candidate["palm_stop"], reflex=candidate["reflex"],
                        soft_contact=candidate["soft_contact"],
                        wrist_impedance=candidate.get("wrist_impedance", False),
-                       soft_prior=candidate.get("soft_prior", 0.0))
+                       soft_prior=candidate.get("soft_prior", 0.0),
+                       still_held=held)
 
 
 def replay_all(rows: list[dict], trials: int, seed: int, workers: int,
-               names=None) -> dict[str, list]:
+               names=None, protocol: str = "graspa") -> dict[str, list]:
     """Every row under every candidate: ``{name: flat rows}`` (a row not replayed keeps no
     ``sim_label``)."""
     from graspa_calibration import buildable
@@ -161,7 +195,8 @@ def replay_all(rows: list[dict], trials: int, seed: int, workers: int,
             candidate = CANDIDATES[name]
             start = time.perf_counter()
             got = {o["trial_id"]: o for o in pool.map(
-                _one, todo, [trials] * len(todo), [seed] * len(todo), [candidate] * len(todo))}
+                _one, todo, [trials] * len(todo), [seed] * len(todo), [candidate] * len(todo),
+                [protocol] * len(todo))}
             out[name] = [{**{k: r.get(k) for k in KEEP}, "layout": str(r["layout"]),
                           **got.get(r["trial_id"], {})} for r in rows]
             print(f"{name}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
@@ -221,6 +256,10 @@ def main(argv=None) -> int:
     parser.add_argument("--rows-out", type=Path, default=None,
                         help="where this run's replayed rows are written first (default: "
                         "OUT with .rows.json)")
+    parser.add_argument("--protocol", choices=("graspa", "shake", "held"), default="graspa",
+                        help="replay GRASPA's stability trajectory (graspa), graspsim's "
+                        "grasp-and-shake (shake), or the shake judged as GRASPA judged its "
+                        "trials, still held at the end (held)")
     parser.add_argument("--only", nargs="*", default=None, metavar="NAME",
                         help="replay only these candidates (the rest must come from --rows)")
     args = parser.parse_args(argv)
@@ -232,19 +271,22 @@ def main(argv=None) -> int:
     flat = {}
     for path in args.rows:
         flat.update(json.loads(path.read_text()))
-    todo = [n for n in (args.only or CANDIDATES) if n not in flat]
+    suffix = PROTOCOLS[args.protocol]
+    todo = [n for n in (args.only or CANDIDATES) if n + suffix not in flat]
     if todo:
         rows_out = args.rows_out or args.out.with_suffix(".rows.json")
         rows_out.parent.mkdir(parents=True, exist_ok=True)
-        fresh = replay_all(read_trials(args.table).to_pylist(), args.trials, args.seed,
-                           args.workers, todo)
+        fresh = {n + suffix: rows for n, rows in replay_all(
+            read_trials(args.table).to_pylist(), args.trials, args.seed, args.workers, todo,
+            args.protocol).items()}
         rows_out.write_text(json.dumps(fresh, separators=(",", ":")) + "\n")  # first: kept
         flat.update(fresh)
-    missing = sorted(set(CANDIDATES) - set(flat))
+    missing = sorted(n + suffix for n in CANDIDATES if n + suffix not in flat)
     if missing:
         print(f"replayed {todo}; candidates still without rows: {missing}", file=sys.stderr)
         return 0
-    flat = {n: flat[n] for n in CANDIDATES}
+    # every protocol's candidates the rows hold, chosen among jointly
+    flat = {k: flat[k] for p in PROTOCOLS for n in CANDIDATES if (k := n + PROTOCOLS[p]) in flat}
     seconds = time.perf_counter() - start
     candidates = {}
     fewest = min(consistency(rows)["impossible_lifted"] for rows in flat.values())
@@ -252,7 +294,8 @@ def main(argv=None) -> int:
         why = rejection(rows, fewest)
         for suffix, threshold in LABELS.items():
             candidates[name + suffix] = {"rows": relabelled(rows, threshold), "rejected": why,
-                                         "complexity": CANDIDATES[name]["complexity"]}
+                                         "complexity": CANDIDATES[split_name(name)[0]][
+                                             "complexity"]}
     from graspsim.errors import GraspsimError
 
     chosen = {}
@@ -263,11 +306,19 @@ def main(argv=None) -> int:
                                                      trials=args.trials)
             except GraspsimError as exc:
                 chosen[f"{by}_{criterion}"] = {"error": str(exc)}
+    # and within each protocol alone: the choice of setting once the protocol is fixed
+    for protocol in dict.fromkeys(split_name(n)[1] for n in flat):
+        alone = {n: c for n, c in candidates.items()
+                 if split_name(n.removesuffix("@0.5"))[1] == protocol}
+        for by in ("object", "layout"):
+            chosen[f"{protocol}_{by}_balanced_accuracy"] = select(
+                alone, by=by, criterion="balanced_accuracy", trials=args.trials)
     figures = next((sel.pop("candidates") for sel in chosen.values() if "candidates" in sel),
                    None)
     for sel in chosen.values():
         sel.pop("candidates", None)
     record = {"candidates": CANDIDATES, "labels": LABELS, "trials": args.trials,
+              "protocols": {n: split_name(n)[1] for n in flat},
               "seed": args.seed, "impossible_share": IMPOSSIBLE_SHARE,
               "consistency": {n: consistency(rows) for n, rows in flat.items()},
               "rejected": {n: c["rejected"] for n, c in candidates.items() if c["rejected"]},

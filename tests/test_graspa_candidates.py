@@ -58,3 +58,17 @@ def test_consistency_comes_first_relative_to_the_most_consistent_candidate():
                                             "impossible_lifted": 3, "impossible_trials": 0}
     assert candidates.rejection(rows, fewest=3) is None
     assert candidates.rejection(rows, fewest=2).startswith("3 of the 200 grasps")
+
+
+def test_every_candidate_is_named_under_each_protocol_and_judged_held_only_under_held():
+    assert candidates.split_name("commanded_stop") == ("commanded_stop", "graspa")
+    assert candidates.split_name("commanded_stop/held") == ("commanded_stop", "held")
+    assert candidates.split_name("recorded_stop/shake") == ("recorded_stop", "shake")
+    for bad in ("commanded_stop/wobble", "nothing/held"):
+        with pytest.raises(KeyError, match="no candidate"):
+            candidates.split_name(bad)
+    # issue 37's uncalibrated replay: the recorded poses and 70 N, the approach stopped
+    stop = candidates.CANDIDATES["recorded_stop"]
+    assert stop["complexity"] == 1 and stop["grip_force"] is None and stop["board_stop"]
+    assert candidates.setup_of(stop, held=True).still_held
+    assert not candidates.setup_of(stop).still_held
