@@ -19,6 +19,7 @@ from graspsim.physical.setup import (
     camera_error,
     setup_for,
 )
+from graspsim.sim import ShakeConfig
 
 
 def test_graspa_tables_get_the_panda_setup_and_other_tables_none():
@@ -78,6 +79,9 @@ def test_the_shipped_panda_setup_is_physical_and_fits_nothing_to_outcomes():
     assert GRASPA_PANDA.pad_move_bound == 0.0 and GRASPA_PANDA.reflex == 0.0
     assert GRASPA_PANDA.label_threshold == 0.5 and GRASPA_PANDA.pose_noise is None
     assert GRASPA_PANDA.protocol == "shake" and PLAIN.protocol == "graspa"
+    # judged as GRASPA judged its own trials: still held at the end, however far it slid
+    assert GRASPA_PANDA.still_held and not PLAIN.still_held
+    assert GRASPA_PANDA.shake_config(ShakeConfig()).max_slip == 1.0
     with pytest.raises(GraspsimError, match="protocol 'wobble'"):
         PLAIN.overridden(protocol="wobble")
     assert setup_for([], "graspa-panda-fitted") is GRASPA_PANDA_FITTED

@@ -107,3 +107,26 @@ def test_an_object_that_slid_down_but_is_still_held_slipped():
     data[:, SLICES["object_pos"].start + 2] -= sink
     out = outcome(data)
     assert (out.failure_mode, out.failure_phase) == ("slipped", "hold")
+
+
+def test_judged_still_held_a_slide_in_the_hand_is_a_success_and_a_drop_is_not():
+    """GRASPA judged its trials by "still in the hand at the end": a setup with ``still_held``
+    opens the slip limits, so the 5 cm slide above succeeds; a drop still fails."""
+    from graspsim.physical.setup import ReplaySetup
+
+    held = ReplaySetup("held", still_held=True).shake_config(CONFIG)
+    assert (held.max_slip, held.max_rotation) == (1.0, 180.0)
+    assert ReplaySetup("own").shake_config(CONFIG) == CONFIG  # graspsim's label by default
+    data = record()
+    k = {name: (a, b) for name, a, b in segments(CONFIG, LINE)}["twist"][0] + 50
+    slide = np.zeros(LINE.steps)
+    slide[k:] = 0.05
+    data[:, SLICES["object_in_palm_pos"]] = np.column_stack([slide, 0 * slide, 0 * slide])
+    t = np.arange(LINE.steps) * LINE.dt
+    palm = np.zeros((LINE.steps, 3))
+    assert judge_trial(sensor, t, data, palm, 0.0, LINE, CONFIG, {}, LINKS).failure_mode == \
+        "slipped"
+    assert judge_trial(sensor, t, data, palm, 0.0, LINE, held, {}, LINKS).status == "success"
+    data[k:, SLICES["hand_object"]] = 0.0  # let go of: judged still held, it is not
+    data[k + 30:, SLICES["object_table"]] = 1.0
+    assert judge_trial(sensor, t, data, palm, 0.0, LINE, held, {}, LINKS).status == "failure"

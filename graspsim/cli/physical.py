@@ -58,7 +58,8 @@ def register(subparsers) -> None:
                          default="auto",
                          help="replay settings of a physical setup (graspsim.physical.setup): "
                          "auto = graspa-panda for GRASPA trials (20 N, the approach stopped at "
-                         "contact, graspsim's shake, labelled at a rate of 0.5), none otherwise; "
+                         "contact, graspsim's shake judged still held, labelled at a rate of 0.5), "
+                         "none otherwise; "
                          "graspa-panda-fitted "
                          "is the earlier one, fitted by agreement (rejected: its offset puts "
                          "fingers into the board)")
@@ -95,6 +96,10 @@ def register(subparsers) -> None:
                          help="the wrist at the Panda's Cartesian impedance (3000 N/m, 300 "
                          "Nm/rad: libfranka's defaults) instead of a stiff servo, instead of "
                          "the setup's")
+    compare.add_argument("--still-held", action=argparse.BooleanOptionalAction, default=None,
+                         help="judge a trial as GRASPA judged its own: a success when the object "
+                         "is lifted and still in the hand at the end, however far it slid in it "
+                         "(the slip limits opened), instead of the setup's")
     compare.add_argument("--label-threshold", type=float, default=None, metavar="RATE",
                          help="simulated success rate labelled a success, instead of the "
                          "setup's (graspsim's 0.8 where the setup sets none)")
@@ -150,6 +155,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                  "palm_stop": args.palm_stop, "label_threshold": args.label_threshold,
                  "reflex": args.reflex, "soft_contact": args.soft_contact,
                  "wrist_impedance": args.wrist_impedance, "soft_prior": args.soft_prior,
+                 "still_held": args.still_held,
                  "pose_noise": args.pose_noise, "angle_noise": args.angle_noise}
     summary = run_compare(args.table, args.out, trials=args.trials, workers=args.workers,
                           seed=args.seed, progress=progress, protocol=args.protocol,

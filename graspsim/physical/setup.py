@@ -20,6 +20,12 @@ error; the record is ``experiments/physical/graspa_candidates.json``):
   the robot lifted (with the earlier fitted camera offset, 90), with it on 3 (recorded poses
   whose palm is inside the object even where the approach starts, which no stop along it can
   clear).
+- ``still_held``: a replayed trial is judged as GRASPA judged its trials, a success when the
+  object is lifted and still in the hand at the end (``physical_success``: lifted and held at
+  every stability waypoint; GRASPA never measured a slide in the hand), rather than by
+  graspsim's own label, which also fails an object that slid 3 cm or turned 45 deg in the hand.
+  A comparison must score the same event on both sides. Chosen with it, leaving one object out,
+  the setting below wins all nine folds (the record's ``held_object_balanced_accuracy``).
 - ``label_threshold``: 0.5. The replay's rate is the probability, over the per-trial
   perturbation, that one execution holds; GRASPA records one execution per grasp, which that
   probability predicts at one half. The thesis' 8 of 10 stays the label of a robust grasp in
@@ -32,10 +38,11 @@ error; the record is ``experiments/physical/graspa_candidates.json``):
   the collision reflex as a prior (:mod:`graspsim.physical.reflex`, ``reflex``), compliant
   pads (``soft_contact``), the wrist at the Panda's Cartesian impedance (``wrist_impedance``)
   and every unknown sampled per trial at once (the camera spread, the reflex and compliant pads
-  at even odds: ``soft_prior``, :mod:`graspsim.physical.priors`) were candidates too; none
-  predicted the left-out objects better by more than a standard error (the joint priors order
-  them better, AUROC 0.684 against 0.648, and label them no better), so the simpler setting is
-  shipped.
+  at even odds: ``soft_prior``, :mod:`graspsim.physical.priors`) were candidates too, each under
+  GRASPA's stability trajectory, graspsim's shake and the shake judged still held; none
+  predicted the left-out objects better by more than a standard error, so the simpler setting
+  is shipped (judged still held, leaving one object out: accuracy 0.776, balanced 0.746, AUROC
+  0.791, Brier 0.197 against the base rate's 0.229, 4 trials).
 """
 
 from __future__ import annotations
@@ -46,6 +53,10 @@ from pathlib import Path
 import numpy as np
 
 from graspsim.errors import GraspsimError
+
+#: The slip limits of a "still held" judgement: none (a slide of 1 m or a turn of 180 deg in the
+#: hand is no failure), as :func:`graspsim.physical.stability.stability_config` opens them.
+HELD_LIMITS = {"max_slip": 1.0, "max_rotation": 180.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,9 +82,12 @@ class ReplaySetup:
     :func:`graspsim.physical.replay.compliant_wrist`) instead of a 20,000 N/m servo;
     ``soft_prior``: the probability that a trial's pads are compliant (that trial with
     ``soft_contact``; :mod:`graspsim.physical.priors`; 0: never, and ``soft_contact`` makes every
-    trial's); ``protocol``: what
-    ``graspsim physical compare`` replays by default, "graspa" (GRASPA's stability trajectory) or
-    "shake" (graspsim's own grasp-and-shake)."""
+    trial's); ``still_held``: a trial is judged as the benchmark judged its own, a success when
+    the object is lifted and still in the hand at the end however far it slid or turned in it
+    (the shake config's slip limits opened, as GRASPA's stability trajectory always has them;
+    False: graspsim's own label, which also fails an object that slid past ``max_slip``);
+    ``protocol``: what ``graspsim physical compare`` replays by default, "graspa" (GRASPA's
+    stability trajectory) or "shake" (graspsim's own grasp-and-shake)."""
 
     name: str
     pose_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -89,6 +103,7 @@ class ReplaySetup:
     protocol: str = "graspa"
     wrist_impedance: bool = False
     soft_prior: float = 0.0
+    still_held: bool = False
 
     def __post_init__(self):
         offset = tuple(float(v) for v in self.pose_offset)
@@ -108,6 +123,7 @@ class ReplaySetup:
         object.__setattr__(self, "palm_stop", bool(self.palm_stop))
         object.__setattr__(self, "soft_contact", bool(self.soft_contact))
         object.__setattr__(self, "wrist_impedance", bool(self.wrist_impedance))
+        object.__setattr__(self, "still_held", bool(self.still_held))
         if self.protocol not in ("graspa", "shake"):
             raise GraspsimError(f"protocol {self.protocol!r}: choose graspa or shake")
         for key in ("reflex", "soft_prior"):
@@ -140,6 +156,8 @@ class ReplaySetup:
                    if getattr(self, k) is not None}
         if self.label_threshold is not None:
             changes["success_threshold"] = self.label_threshold
+        if self.still_held:
+            changes.update(HELD_LIMITS)
         return dataclasses.replace(config, **changes) if changes else config
 
     def offset(self, row: dict) -> dict:
@@ -156,7 +174,7 @@ class ReplaySetup:
 
 #: GRASPA-test's Franka Panda (module docstring).
 GRASPA_PANDA = ReplaySetup("graspa-panda", grip_force=20.0, board_stop=True, palm_stop=True,
-                           label_threshold=0.5, protocol="shake")
+                           label_threshold=0.5, protocol="shake", still_held=True)
 #: What graspsim shipped for GRASPA's Panda before, fitted by agreement, kept for the record
 #: (rejected: module docstring).
 GRASPA_PANDA_FITTED = ReplaySetup("graspa-panda-fitted", (0.000478, -0.011035, -0.010944), 20.0,

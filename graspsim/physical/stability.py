@@ -39,6 +39,7 @@ import numpy as np
 
 from graspsim.errors import ConfigError
 from graspsim.physical.replay import TCP_DEPTH
+from graspsim.physical.setup import HELD_LIMITS
 from graspsim.rotations import axis_rotation
 from graspsim.sim.rollout import TrialRunner
 from graspsim.sim.trajectory import Timeline, smooth_ramp
@@ -95,7 +96,7 @@ def stability_config(config):
     and a recorded pose whose hand lies inside the object is then invalid under both protocols
     alike (its start is in collision), where from 15 cm the servoed hand would be pushed into it."""
     return dataclasses.replace(config, shake_axes=(), shake_cycles=0, twist_cycles=0,
-                               max_slip=1.0, max_rotation=180.0)
+                               **HELD_LIMITS)
 
 
 @dataclasses.dataclass(frozen=True)
