@@ -140,9 +140,8 @@ FROM_REPLAY = ("sim_success_rate", "sim_label", "impossible_nominal", "impossibl
 def split_name(key: str) -> tuple[str, str]:
     """(candidate, protocol) of a record's name: ``"commanded_stop/held"`` is
     ``("commanded_stop", "held")``, a name without a suffix GRASPA's stability trajectory."""
-    base, _, suffix = key.partition("/")
-    protocol = next((p for p, s in PROTOCOLS.items() if s == ("/" + suffix if suffix else "")),
-                    None)
+    base, slash, suffix = key.partition("/")
+    protocol = {s: p for p, s in PROTOCOLS.items()}.get(slash + suffix)
     if base not in CANDIDATES or protocol is None:
         raise KeyError(f"{key!r} is no candidate under a known protocol")
     return base, protocol
@@ -292,10 +291,11 @@ def main(argv=None) -> int:
     fewest = min(consistency(rows)["impossible_lifted"] for rows in flat.values())
     for name, rows in flat.items():
         why = rejection(rows, fewest)
+        base, protocol = split_name(name)
         for suffix, threshold in LABELS.items():
             candidates[name + suffix] = {"rows": relabelled(rows, threshold), "rejected": why,
-                                         "complexity": CANDIDATES[split_name(name)[0]][
-                                             "complexity"]}
+                                         "complexity": CANDIDATES[base]["complexity"],
+                                         "protocol": protocol}
     from graspsim.errors import GraspsimError
 
     chosen = {}
@@ -307,9 +307,8 @@ def main(argv=None) -> int:
             except GraspsimError as exc:
                 chosen[f"{by}_{criterion}"] = {"error": str(exc)}
     # and within each protocol alone: the choice of setting once the protocol is fixed
-    for protocol in dict.fromkeys(split_name(n)[1] for n in flat):
-        alone = {n: c for n, c in candidates.items()
-                 if split_name(n.removesuffix("@0.5"))[1] == protocol}
+    for protocol in dict.fromkeys(c["protocol"] for c in candidates.values()):
+        alone = {n: c for n, c in candidates.items() if c["protocol"] == protocol}
         for by in ("object", "layout"):
             chosen[f"{protocol}_{by}_balanced_accuracy"] = select(
                 alone, by=by, criterion="balanced_accuracy", trials=args.trials)
